@@ -9,7 +9,10 @@ pub fn bilateral_commands(response: &Pair<JointState>) -> Pair<JointState> {
         omega_rad_s: other.omega_rad_s,
         torque_nm: other.torque_nm.map(|t| -t),
     };
-    Pair { master: mirror(&response.slave), slave: mirror(&response.master) }
+    Pair {
+        master: mirror(&response.slave),
+        slave: mirror(&response.master),
+    }
 }
 
 /// The two arms' controllers of a demonstration: the same law and gains on both.
@@ -24,13 +27,19 @@ pub struct Bilateral {
 impl Bilateral {
     /// Both arms with the same parameters.
     pub fn new(params: ControllerParams) -> Self {
-        Self { master: ArmController::new(params), slave: ArmController::new(params) }
+        Self {
+            master: ArmController::new(params),
+            slave: ArmController::new(params),
+        }
     }
 
     /// One 1 ms tick: senses both arms, applies eq. (3), returns the responses and the
     /// motor torques [N·m] to apply.
     pub fn tick(&mut self, theta_rad: &Pair<[f64; 3]>) -> (Pair<JointState>, Pair<[f64; 3]>) {
-        let response = Pair { master: self.master.sense(theta_rad.master), slave: self.slave.sense(theta_rad.slave) };
+        let response = Pair {
+            master: self.master.sense(theta_rad.master),
+            slave: self.slave.sense(theta_rad.slave),
+        };
         let command = bilateral_commands(&response);
         let torque = Pair {
             master: self.master.control(&response.master, &command.master),
@@ -46,9 +55,20 @@ mod tests {
 
     #[test]
     fn commands_mirror_positions_and_negate_forces() {
-        let m = JointState { theta_rad: [0.1, 0.2, 0.3], omega_rad_s: [1.0, 2.0, 3.0], torque_nm: [0.01, 0.02, 0.03] };
-        let s = JointState { theta_rad: [0.4, 0.5, 0.6], omega_rad_s: [4.0, 5.0, 6.0], torque_nm: [-0.1, 0.0, 0.2] };
-        let c = bilateral_commands(&Pair { master: m, slave: s });
+        let m = JointState {
+            theta_rad: [0.1, 0.2, 0.3],
+            omega_rad_s: [1.0, 2.0, 3.0],
+            torque_nm: [0.01, 0.02, 0.03],
+        };
+        let s = JointState {
+            theta_rad: [0.4, 0.5, 0.6],
+            omega_rad_s: [4.0, 5.0, 6.0],
+            torque_nm: [-0.1, 0.0, 0.2],
+        };
+        let c = bilateral_commands(&Pair {
+            master: m,
+            slave: s,
+        });
         assert_eq!(c.slave.theta_rad, m.theta_rad);
         assert_eq!(c.slave.omega_rad_s, m.omega_rad_s);
         assert_eq!(c.slave.torque_nm, [-0.01, -0.02, -0.03]);

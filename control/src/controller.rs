@@ -1,5 +1,6 @@
 use crate::{
-    filters::PseudoDerivative, ControllerParams, DisturbanceObserver, JointState, ReactionForceObserver, NUM_JOINTS,
+    filters::PseudoDerivative, ControllerParams, DisturbanceObserver, JointState,
+    ReactionForceObserver, NUM_JOINTS,
 };
 
 /// One arm's sensing and control: pseudo-derivative, RFOB, DOB and the position/force
@@ -28,7 +29,8 @@ impl ArmController {
     pub fn new(params: ControllerParams) -> Self {
         let g = params.gains;
         Self {
-            velocity: [PseudoDerivative::new(g.pseudo_derivative_rad_s, params.period_s); NUM_JOINTS],
+            velocity: [PseudoDerivative::new(g.pseudo_derivative_rad_s, params.period_s);
+                NUM_JOINTS],
             dob: DisturbanceObserver::new(params.model.inertia_kg_m2, g.dob_rad_s, params.period_s),
             rfob: ReactionForceObserver::new(params.model, g.rfob_rad_s, params.period_s),
             applied_torque_nm: [0.0; NUM_JOINTS],
@@ -45,10 +47,17 @@ impl ArmController {
     /// Reads the encoders: updates the observers with the angles `θ[k]` and the torque
     /// applied over the last period, and returns the response `{θ, θ̇, τ_res}`.
     pub fn sense(&mut self, theta_rad: [f64; NUM_JOINTS]) -> JointState {
-        let omega_rad_s: [f64; NUM_JOINTS] = std::array::from_fn(|j| self.velocity[j].update(theta_rad[j]));
-        let torque_nm = self.rfob.update(&self.applied_torque_nm, &theta_rad, &omega_rad_s);
+        let omega_rad_s: [f64; NUM_JOINTS] =
+            std::array::from_fn(|j| self.velocity[j].update(theta_rad[j]));
+        let torque_nm = self
+            .rfob
+            .update(&self.applied_torque_nm, &theta_rad, &omega_rad_s);
         self.disturbance_nm = self.dob.update(&self.applied_torque_nm, &omega_rad_s);
-        JointState { theta_rad, omega_rad_s, torque_nm }
+        JointState {
+            theta_rad,
+            omega_rad_s,
+            torque_nm,
+        }
     }
 
     /// Eq. (1) with DOB compensation and saturation: the motor torque [N·m] for this
@@ -125,8 +134,15 @@ mod tests {
         for _ in 0..1000 {
             hold(plant, &JointState::default());
         }
-        assert!(plant.theta.abs() < 1e-4, "load not rejected: θ = {}", plant.theta);
-        let cmd = JointState { theta_rad: [target, 0.0, 0.0], ..Default::default() };
+        assert!(
+            plant.theta.abs() < 1e-4,
+            "load not rejected: θ = {}",
+            plant.theta
+        );
+        let cmd = JointState {
+            theta_rad: [target, 0.0, 0.0],
+            ..Default::default()
+        };
         (0..1500).map(|_| hold(plant, &cmd)).collect()
     }
 
@@ -138,14 +154,42 @@ mod tests {
         // critically damped: no overshoot, and at t = 3/ω (ω = √Kp = 11 rad/s) near the
         // ideal 1 − e^{−3}(1 + 3) = 0.80 of the step (the observers' lag slows it).
         let target = 0.3;
-        let nominal = step_response(&mut Plant { theta: 0.0, omega: 0.0, j_true: 3.49e-3, viscous: 12.1e-3, load: 0.0 }, target);
-        let perturbed = step_response(&mut Plant { theta: 0.0, omega: 0.0, j_true: 1.3 * 3.49e-3, viscous: 4e-3, load: 0.03 }, target);
-        let worst = nominal.iter().zip(&perturbed).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(worst < 0.05 * target, "perturbed plant deviates by {worst} rad");
+        let nominal = step_response(
+            &mut Plant {
+                theta: 0.0,
+                omega: 0.0,
+                j_true: 3.49e-3,
+                viscous: 12.1e-3,
+                load: 0.0,
+            },
+            target,
+        );
+        let perturbed = step_response(
+            &mut Plant {
+                theta: 0.0,
+                omega: 0.0,
+                j_true: 1.3 * 3.49e-3,
+                viscous: 4e-3,
+                load: 0.03,
+            },
+            target,
+        );
+        let worst = nominal
+            .iter()
+            .zip(&perturbed)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 0.05 * target,
+            "perturbed plant deviates by {worst} rad"
+        );
         let peak = nominal.iter().copied().fold(f64::MIN, f64::max);
         assert!(peak < 1.01 * target, "overshoot: peak {peak}");
         let at_3_tau = nominal[(3.0 / 11.0 / 1e-3) as usize] / target;
-        assert!((0.65..0.85).contains(&at_3_tau), "fraction of step at 3/ω: {at_3_tau}");
+        assert!(
+            (0.65..0.85).contains(&at_3_tau),
+            "fraction of step at 3/ω: {at_3_tau}"
+        );
         assert!((nominal[1499] - target).abs() < 1e-3 && (perturbed[1499] - target).abs() < 1e-3);
     }
 
@@ -156,7 +200,13 @@ mod tests {
         // position loop balances it: Δθ = −τ_ext / (J·Kp) = −0.03 / (3.49e-3·121) rad.
         let p = params();
         let mut arm = ArmController::new(p);
-        let mut plant = Plant { theta: 0.0, omega: 0.0, j_true: 3.49e-3, viscous: 12.1e-3, load: 0.03 };
+        let mut plant = Plant {
+            theta: 0.0,
+            omega: 0.0,
+            j_true: 3.49e-3,
+            viscous: 12.1e-3,
+            load: 0.03,
+        };
         let mut res = JointState::default();
         for _ in 0..3000 {
             res = arm.sense([plant.theta, 0.0, 0.0]);
@@ -183,7 +233,13 @@ mod tests {
         for f_hz in [0.5, 1.5, 3.0] {
             let w = 2.0 * PI * f_hz;
             let mut arm = ArmController::new(p);
-            let mut plant = Plant { theta: 0.0, omega: 0.0, j_true: j, viscous: d, load: 0.0 };
+            let mut plant = Plant {
+                theta: 0.0,
+                omega: 0.0,
+                j_true: j,
+                viscous: d,
+                load: 0.0,
+            };
             let (mut s, mut c, mut n) = (0.0, 0.0, 0.0);
             let total = (12.0 / f_hz / t) as usize;
             for k in 0..total {
@@ -216,8 +272,14 @@ mod tests {
             let h = num.div(den);
             let (gain, gain_ref) = (re.hypot(im), h.0.hypot(h.1));
             let (phase, phase_ref) = (im.atan2(re), h.1.atan2(h.0));
-            assert!((gain / gain_ref - 1.0).abs() < 0.02, "{f_hz} Hz: gain {gain} vs {gain_ref}");
-            assert!((phase - phase_ref).abs() < 0.03, "{f_hz} Hz: phase {phase} vs {phase_ref}");
+            assert!(
+                (gain / gain_ref - 1.0).abs() < 0.02,
+                "{f_hz} Hz: gain {gain} vs {gain_ref}"
+            );
+            assert!(
+                (phase - phase_ref).abs() < 0.03,
+                "{f_hz} Hz: phase {phase} vs {phase_ref}"
+            );
         }
     }
 
@@ -237,7 +299,10 @@ mod tests {
         }
         fn div(self, o: C) -> C {
             let den = o.0 * o.0 + o.1 * o.1;
-            C((self.0 * o.0 + self.1 * o.1) / den, (self.1 * o.0 - self.0 * o.1) / den)
+            C(
+                (self.0 * o.0 + self.1 * o.1) / den,
+                (self.1 * o.0 - self.0 * o.1) / den,
+            )
         }
     }
 
@@ -245,7 +310,10 @@ mod tests {
     fn torque_reference_is_saturated_at_the_device_limit() {
         let mut arm = ArmController::new(ControllerParams::paper([0.1, 0.2, 0.3]));
         let res = arm.sense([0.0; 3]);
-        let cmd = JointState { theta_rad: [10.0, -10.0, 10.0], ..Default::default() };
+        let cmd = JointState {
+            theta_rad: [10.0, -10.0, 10.0],
+            ..Default::default()
+        };
         assert_eq!(arm.control(&res, &cmd), [0.1, -0.2, 0.3]);
     }
 }

@@ -8,7 +8,10 @@ pub struct LowPass {
 impl LowPass {
     /// A filter with cut-off `cutoff_rad_s` run every `period_s`, starting at `initial`.
     pub fn new(cutoff_rad_s: f64, period_s: f64, initial: f64) -> Self {
-        Self { g_t: cutoff_rad_s * period_s, y: initial }
+        Self {
+            g_t: cutoff_rad_s * period_s,
+            y: initial,
+        }
     }
 
     /// Feeds `x[k]`, returns `y[k]`.
@@ -36,7 +39,12 @@ pub struct PseudoDerivative {
 impl PseudoDerivative {
     /// A differentiator with cut-off `cutoff_rad_s` run every `period_s`.
     pub fn new(cutoff_rad_s: f64, period_s: f64) -> Self {
-        Self { cutoff_rad_s, g_t: cutoff_rad_s * period_s, last_x: None, v: 0.0 }
+        Self {
+            cutoff_rad_s,
+            g_t: cutoff_rad_s * period_s,
+            last_x: None,
+            v: 0.0,
+        }
     }
 
     /// Feeds `x[k]`, returns the velocity estimate `v[k]`. The first sample only
@@ -77,13 +85,21 @@ mod tests {
             let mut pd = PseudoDerivative::new(g, t);
             // 10 whole periods, fit over the last 5.
             let n = (10.0 / f_hz / t).round() as usize;
-            let y: Vec<f64> = (0..n).map(|k| pd.update((w * k as f64 * t).sin())).collect();
+            let y: Vec<f64> = (0..n)
+                .map(|k| pd.update((w * k as f64 * t).sin()))
+                .collect();
             let (amp, phase) = fit_sine(&y, w, t, n / 2);
             let amp_ref = w * g / (g * g + w * w).sqrt();
             let phase_ref = PI / 2.0 - (w / g).atan();
-            assert!((amp / amp_ref - 1.0).abs() < 0.03, "f={f_hz}: amp {amp} vs {amp_ref}");
+            assert!(
+                (amp / amp_ref - 1.0).abs() < 0.03,
+                "f={f_hz}: amp {amp} vs {amp_ref}"
+            );
             // Backward Euler adds about half a sample of lag: ωT/2 rad.
-            assert!((phase - phase_ref).abs() < w * t + 1e-3, "f={f_hz}: phase {phase} vs {phase_ref}");
+            assert!(
+                (phase - phase_ref).abs() < w * t + 1e-3,
+                "f={f_hz}: phase {phase} vs {phase_ref}"
+            );
         }
     }
 

@@ -45,6 +45,9 @@ pub struct Pair<T> {
 impl<T> Pair<T> {
     /// Applies `f` to both arms.
     pub fn map<U>(self, mut f: impl FnMut(T) -> U) -> Pair<U> {
-        Pair { master: f(self.master), slave: f(self.slave) }
+        Pair {
+            master: f(self.master),
+            slave: f(self.slave),
+        }
     }
 }

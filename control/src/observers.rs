@@ -13,11 +13,19 @@ pub struct DisturbanceObserver {
 impl DisturbanceObserver {
     /// A DOB with nominal inertias `J` and cut-off `g_DOB`, run every `period_s`.
     pub fn new(inertia_kg_m2: [f64; NUM_JOINTS], cutoff_rad_s: f64, period_s: f64) -> Self {
-        Self { inertia_kg_m2, cutoff_rad_s, lpf: [LowPass::new(cutoff_rad_s, period_s, 0.0); NUM_JOINTS] }
+        Self {
+            inertia_kg_m2,
+            cutoff_rad_s,
+            lpf: [LowPass::new(cutoff_rad_s, period_s, 0.0); NUM_JOINTS],
+        }
     }
 
     /// Feeds the torque applied over the last period and the current velocity; returns `τ̂_dis` [N·m].
-    pub fn update(&mut self, applied_torque_nm: &[f64; NUM_JOINTS], omega_rad_s: &[f64; NUM_JOINTS]) -> [f64; NUM_JOINTS] {
+    pub fn update(
+        &mut self,
+        applied_torque_nm: &[f64; NUM_JOINTS],
+        omega_rad_s: &[f64; NUM_JOINTS],
+    ) -> [f64; NUM_JOINTS] {
         std::array::from_fn(|j| {
             let jg_w = self.inertia_kg_m2[j] * self.cutoff_rad_s * omega_rad_s[j];
             self.lpf[j].update(applied_torque_nm[j] + jg_w) - jg_w
@@ -37,7 +45,11 @@ pub struct ReactionForceObserver {
 impl ReactionForceObserver {
     /// An RFOB with the arm model `model` and cut-off `g_RFOB`, run every `period_s`.
     pub fn new(model: PlantModel, cutoff_rad_s: f64, period_s: f64) -> Self {
-        Self { model, cutoff_rad_s, lpf: [LowPass::new(cutoff_rad_s, period_s, 0.0); NUM_JOINTS] }
+        Self {
+            model,
+            cutoff_rad_s,
+            lpf: [LowPass::new(cutoff_rad_s, period_s, 0.0); NUM_JOINTS],
+        }
     }
 
     /// Feeds the applied torque, the current angle and velocity; returns `τ_res` [N·m].
@@ -96,7 +108,10 @@ mod tests {
             // The pseudo-derivative and the DOB's low-pass make two first-order lags of
             // 25 ms: the estimate is the step through (g/(s+g))², 1 − e^{−gt}(1 + gt).
             let exact = dist * (1.0 - (-g * time).exp() * (1.0 + g * time));
-            assert!((est - exact).abs() < 0.03 * dist, "t={time}: {est} vs {exact}");
+            assert!(
+                (est - exact).abs() < 0.03 * dist,
+                "t={time}: {est} vs {exact}"
+            );
         }
     }
 
@@ -116,11 +131,14 @@ mod tests {
         let mut applied = [0.0; 3];
         let mut est = 0.0;
         for _ in 0..3000 {
-            let load = model.gravity_torque_nm(&[0.0, 0.0, theta])[2] + model.friction_nm_s_rad * omega + ext;
+            let load = model.gravity_torque_nm(&[0.0, 0.0, theta])[2]
+                + model.friction_nm_s_rad * omega
+                + ext;
             plant_step(&mut theta, &mut omega, j, applied[2] - load, t);
             let w = pd.update(theta);
             est = rfob.update(&applied, &[0.0, 0.0, theta], &[0.0, 0.0, w])[2];
-            let hold = model.gravity_torque_nm(&[0.0, 0.0, theta])[2] + 0.5 * (0.5 - theta) - 0.05 * w;
+            let hold =
+                model.gravity_torque_nm(&[0.0, 0.0, theta])[2] + 0.5 * (0.5 - theta) - 0.05 * w;
             applied = [0.0, 0.0, hold];
         }
         approx::assert_abs_diff_eq!(est, ext, epsilon = 1e-4);

@@ -42,7 +42,11 @@ impl PlantModel {
     /// Gravity torque `τ_g(θ)` [N·m] the motors must supply to hold the arm at `theta_rad`.
     pub fn gravity_torque_nm(&self, theta_rad: &[f64; NUM_JOINTS]) -> [f64; NUM_JOINTS] {
         let [g1, g2, g3] = self.gravity_nm;
-        [0.0, g1 * theta_rad[1].cos() + g2 * theta_rad[1].sin(), g3 * theta_rad[2].sin()]
+        [
+            0.0,
+            g1 * theta_rad[1].cos() + g2 * theta_rad[1].sin(),
+            g3 * theta_rad[2].sin(),
+        ]
     }
 
     /// Friction torque `D·θ̇` [N·m] the model attributes to the joints.
@@ -96,6 +100,11 @@ pub struct ControllerParams {
 impl ControllerParams {
     /// The paper's controller at 1 kHz for a device with the given torque limits.
     pub fn paper(torque_limit_nm: [f64; NUM_JOINTS]) -> Self {
-        Self { model: PlantModel::PAPER, gains: Gains::PAPER, period_s: crate::CONTROL_PERIOD_S, torque_limit_nm }
+        Self {
+            model: PlantModel::PAPER,
+            gains: Gains::PAPER,
+            period_s: crate::CONTROL_PERIOD_S,
+            torque_limit_nm,
+        }
     }
 }

@@ -27,14 +27,26 @@ pub fn peak_frequency_hz(samples: &[f64], sample_rate_hz: f64) -> Option<f64> {
         .collect();
     FftPlanner::new().plan_fft_forward(len).process(&mut buf);
     let mag: Vec<f64> = buf[..len / 2].iter().map(|c| c.norm()).collect();
-    let (peak, &max) = mag.iter().enumerate().skip(1).max_by(|a, b| a.1.total_cmp(b.1))?;
+    let (peak, &max) = mag
+        .iter()
+        .enumerate()
+        .skip(1)
+        .max_by(|a, b| a.1.total_cmp(b.1))?;
     if !(max > 0.0) {
         return None;
     }
     let offset = if peak + 1 < mag.len() {
-        let (a, b, c) = (mag[peak - 1].max(1e-300).ln(), max.ln(), mag[peak + 1].max(1e-300).ln());
+        let (a, b, c) = (
+            mag[peak - 1].max(1e-300).ln(),
+            max.ln(),
+            mag[peak + 1].max(1e-300).ln(),
+        );
         let den = a - 2.0 * b + c;
-        if den.abs() > 1e-12 { (0.5 * (a - c) / den).clamp(-0.5, 0.5) } else { 0.0 }
+        if den.abs() > 1e-12 {
+            (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        }
     } else {
         0.0
     };
@@ -47,7 +59,11 @@ mod tests {
 
     fn sine(f_hz: f64, rate: f64, seconds: f64, phase: f64) -> Vec<f64> {
         let n = (seconds * rate) as usize;
-        (0..n).map(|k| 0.3 + 0.2 * (2.0 * std::f64::consts::PI * f_hz * k as f64 / rate + phase).sin()).collect()
+        (0..n)
+            .map(|k| {
+                0.3 + 0.2 * (2.0 * std::f64::consts::PI * f_hz * k as f64 / rate + phase).sin()
+            })
+            .collect()
     }
 
     #[test]
@@ -66,7 +82,8 @@ mod tests {
         let s: Vec<f64> = (0..500)
             .map(|k| {
                 let t = k as f64 / rate;
-                (2.0 * std::f64::consts::PI * 1.3 * t).sin() + 0.3 * (2.0 * std::f64::consts::PI * 3.9 * t).sin()
+                (2.0 * std::f64::consts::PI * 1.3 * t).sin()
+                    + 0.3 * (2.0 * std::f64::consts::PI * 3.9 * t).sin()
             })
             .collect();
         let est = peak_frequency_hz(&s, rate).expect("a peak");

@@ -1,0 +1,40 @@
+use std::path::PathBuf;
+
+/// Why a simulation could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The device TOML is malformed or misses a field.
+    #[error("malformed device file {path}: {message}")]
+    DeviceToml {
+        /// The file.
+        path: PathBuf,
+        /// What the parser said.
+        message: String,
+    },
+    /// A device parameter is outside its accepted range.
+    #[error("device parameter `{name}` = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// The parameter's key.
+        name: &'static str,
+        /// Its value as written.
+        value: String,
+        /// The accepted range.
+        expected: &'static str,
+    },
+    /// The URDF is malformed or is not a three-joint Touch.
+    #[error("bad URDF {path}: {message}")]
+    Urdf {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}

@@ -1,0 +1,443 @@
+use std::collections::VecDeque;
+
+use control::{Pair, Rig, NUM_JOINTS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use crate::{kinematics::Geometry, DeviceParams, SimError, TouchArm};
+
+/// A rigid, frictionless wall for the slave's tool: the half-space `n·p ≥ d` is solid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    /// A point on the wall's surface, world frame [m].
+    pub point_m: [f64; 3],
+    /// Outward unit normal (pointing at the slave) [-].
+    pub normal: [f64; 3],
+}
+
+/// Radius of the ball collider at the slave's tool point [m] (a stylus tip).
+const TOOL_RADIUS_M: f64 = 0.005;
+
+/// Both Touch arms in one Rapier world, stepped at 1 kHz: the simulation backend of
+/// [`control::Rig`].
+///
+/// Per tick the rig reads quantised encoder angles, takes the commanded motor torques,
+/// saturates them at the motors' limit, delays them by the device's transport delay,
+/// adds joint friction, and steps the physics by 1 ms. The only randomness, the
+/// encoders' sub-count phase at power-on, is drawn from the seed: the same seed gives
+/// the same run, bit for bit.
+pub struct SimRig {
+    world: PhysicsWorld,
+    arms: Pair<TouchArm>,
+    device: DeviceParams,
+    delay_line: Pair<VecDeque<[f64; NUM_JOINTS]>>,
+    encoder_phase_rad: Pair<[f64; NUM_JOINTS]>,
+    hand_force_n: [f64; 3],
+    applied_torque_nm: Pair<[f64; NUM_JOINTS]>,
+    tool_collider: Option<ColliderHandle>,
+    tick: u64,
+}
+
+impl std::fmt::Debug for SimRig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimRig")
+            .field("arms", &self.arms)
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Error type of [`SimRig`]'s [`Rig`] implementation: the simulation cannot fail
+/// once built.
+#[derive(Debug, Clone, Copy, thiserror::Error)]
+#[error("unreachable: the simulated rig cannot fail")]
+pub struct Infallible;
+
+impl SimRig {
+    /// Builds both arms from `device` (its URDF and effects), at rest at `theta_rad`.
+    pub fn new(
+        device: DeviceParams,
+        theta_rad: Pair<[f64; 3]>,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        let urdf_path = device.urdf_path();
+        let text = std::fs::read_to_string(&urdf_path).map_err(|source| SimError::Io {
+            path: urdf_path.clone(),
+            source,
+        })?;
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
+            path: urdf_path.clone(),
+            message: e.to_string(),
+        })?;
+        let geometry = touch_geometry(&robot).map_err(|message| SimError::Urdf {
+            path: urdf_path.clone(),
+            message,
+        })?;
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = control::CONTROL_PERIOD_S as Real;
+        // Haptic scale: lengths of centimetres, so contact tolerances scale with 1 cm.
+        world.integration_parameters.length_unit = 0.01;
+
+        let mut build = |base_m: [f64; 3]| -> Result<TouchArm, SimError> {
+            let options = UrdfLoaderOptions {
+                make_roots_fixed: true,
+                squeeze_empty_fixed_links: false,
+                create_colliders_from_collision_shapes: false,
+                shift: Pose::from_translation(Vector::new(
+                    base_m[0] as Real,
+                    base_m[1] as Real,
+                    base_m[2] as Real,
+                )),
+                ..Default::default()
+            };
+            let urdf = UrdfRobot::from_robot(&robot, options, &device.base_dir);
+            let handles = urdf.insert_using_multibody_joints(
+                &mut world.bodies,
+                &mut world.colliders,
+                &mut world.multibody_joints,
+                UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+            );
+            let body = |name: &str| {
+                robot
+                    .links
+                    .iter()
+                    .position(|l| l.name == name)
+                    .and_then(|i| handles.links.get(i))
+                    .map(|h| h.body)
+                    .ok_or_else(|| SimError::Urdf {
+                        path: urdf_path.clone(),
+                        message: format!("link `{name}` missing"),
+                    })
+            };
+            let arm = TouchArm {
+                turret: body("turret")?,
+                upper_arm: body("upper_arm")?,
+                forearm: body("forearm")?,
+                geometry,
+                base_m,
+            };
+            configure_multibody(&mut world, &arm, &device.motor.rotor_inertia_kg_m2);
+            Ok(arm)
+        };
+        let arms = Pair {
+            master: build(device.layout.master_base_m)?,
+            slave: build(device.layout.slave_base_m)?,
+        };
+        arms.master.set_pose(&mut world, &theta_rad.master);
+        arms.slave.set_pose(&mut world, &theta_rad.slave);
+
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let count_rad = encoder_count_rad(device.encoder.counts_per_rev);
+        let mut phase = || std::array::from_fn(|_| rng.gen_range(0.0..1.0) * count_rad);
+        let encoder_phase_rad = Pair {
+            master: phase(),
+            slave: phase(),
+        };
+        let delay = device.motor.actuation_delay_ticks;
+        let line = || VecDeque::from(vec![[0.0; NUM_JOINTS]; delay]);
+        Ok(Self {
+            world,
+            arms,
+            delay_line: Pair {
+                master: line(),
+                slave: line(),
+            },
+            encoder_phase_rad,
+            device,
+            hand_force_n: [0.0; 3],
+            applied_torque_nm: Pair::default(),
+            tool_collider: None,
+            tick: 0,
+        })
+    }
+
+    /// The shipped device at the given pose.
+    pub fn shipped(theta_rad: Pair<[f64; 3]>, seed: u64) -> Result<Self, SimError> {
+        Self::new(DeviceParams::shipped()?, theta_rad, seed)
+    }
+
+    /// The device this rig simulates.
+    pub fn device(&self) -> &DeviceParams {
+        &self.device
+    }
+
+    /// The arms' handles and geometry.
+    pub fn arms(&self) -> &Pair<TouchArm> {
+        &self.arms
+    }
+
+    /// The Rapier world (read-only: for recordings and checks).
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// Ticks stepped so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.tick as f64 * control::CONTROL_PERIOD_S
+    }
+
+    /// True joint angles [rad] (not quantised), for evaluation only.
+    pub fn true_angles_rad(&self) -> Pair<[f64; 3]> {
+        Pair {
+            master: self.arms.master.angles_rad(&self.world),
+            slave: self.arms.slave.angles_rad(&self.world),
+        }
+    }
+
+    /// True joint velocities [rad/s], for evaluation only.
+    pub fn true_velocities_rad_s(&self) -> Pair<[f64; 3]> {
+        Pair {
+            master: self.arms.master.velocities_rad_s(&self.world),
+            slave: self.arms.slave.velocities_rad_s(&self.world),
+        }
+    }
+
+    /// Motor torques [N·m] that acted during the last tick (after limit and delay).
+    pub fn applied_torque_nm(&self) -> Pair<[f64; 3]> {
+        self.applied_torque_nm
+    }
+
+    /// Sets the force [N] a hand applies at the master's tool point (world frame), held
+    /// until changed.
+    pub fn set_hand_force_n(&mut self, force_n: [f64; 3]) {
+        self.hand_force_n = force_n;
+    }
+
+    /// Puts a rigid wall in front of the slave's tool, which gets a ball collider.
+    pub fn add_wall(&mut self, wall: Wall) {
+        let n = Vector::new(
+            wall.normal[0] as Real,
+            wall.normal[1] as Real,
+            wall.normal[2] as Real,
+        )
+        .normalize_or_zero();
+        let p = Vector::new(
+            wall.point_m[0] as Real,
+            wall.point_m[1] as Real,
+            wall.point_m[2] as Real,
+        );
+        // A thick box whose face through `p` is normal to `n`.
+        let half = 0.05 as Real;
+        let rot = Rotation::from_rotation_arc(Vector::Z, n);
+        let body = self
+            .world
+            .bodies
+            .insert(RigidBodyBuilder::fixed().pose(Pose::from_parts(p - n * half, rot)));
+        let wall_collider = ColliderBuilder::cuboid(0.3, 0.3, half)
+            .friction(0.0)
+            .build();
+        self.world
+            .colliders
+            .insert_with_parent(wall_collider, body, &mut self.world.bodies);
+        if self.tool_collider.is_none() {
+            let tool = ColliderBuilder::ball(TOOL_RADIUS_M as Real)
+                .translation(Vector::new(
+                    0.0,
+                    0.0,
+                    -(self.arms.slave.geometry.tool_m as Real),
+                ))
+                .density(0.0)
+                .friction(0.0)
+                .build();
+            let handle = self.world.colliders.insert_with_parent(
+                tool,
+                self.arms.slave.forearm,
+                &mut self.world.bodies,
+            );
+            self.tool_collider = Some(handle);
+        }
+    }
+
+    /// Contact force [N] the environment exerts on the slave's tool during the last
+    /// step (world frame); zero without contact.
+    pub fn tool_contact_force_n(&self) -> [f64; 3] {
+        let Some(tool) = self.tool_collider else {
+            return [0.0; 3];
+        };
+        let dt = self.world.integration_parameters.dt;
+        let mut f = Vector::ZERO;
+        for pair in self.world.narrow_phase.contact_pairs_with(tool) {
+            let sign: Real = if pair.collider1 == tool { -1.0 } else { 1.0 };
+            for manifold in pair.manifolds() {
+                let impulse: Real = manifold.points.iter().map(|p| p.data.impulse).sum();
+                f += manifold.data.normal * (sign * impulse / dt);
+            }
+        }
+        [f.x, f.y, f.z].map(f64::from)
+    }
+
+    fn read_encoders(&self, arm: &TouchArm, phase: &[f64; 3]) -> [f64; 3] {
+        let count = encoder_count_rad(self.device.encoder.counts_per_rev);
+        let theta = arm.angles_rad(&self.world);
+        if count == 0.0 {
+            return theta;
+        }
+        std::array::from_fn(|j| {
+            ((theta[j] + phase[j]) / count).floor() * count - phase[j] + 0.5 * count
+        })
+    }
+
+    fn friction_nm(&self, omega: &[f64; 3]) -> [f64; 3] {
+        let f = &self.device.friction;
+        std::array::from_fn(|j| {
+            -(f.coulomb_nm[j] * (omega[j] / f.stribeck_velocity_rad_s).tanh()
+                + f.viscous_nm_s_rad[j] * omega[j])
+        })
+    }
+}
+
+impl Rig for SimRig {
+    type Error = Infallible;
+
+    fn read_angles(&mut self) -> Result<Pair<[f64; 3]>, Infallible> {
+        Ok(Pair {
+            master: self.read_encoders(&self.arms.master, &self.encoder_phase_rad.master),
+            slave: self.read_encoders(&self.arms.slave, &self.encoder_phase_rad.slave),
+        })
+    }
+
+    fn apply_torques(&mut self, torque_nm: &Pair<[f64; 3]>) -> Result<(), Infallible> {
+        let limit = self.device.motor.torque_limit_nm;
+        let saturate = |t: [f64; 3]| std::array::from_fn(|j| t[j].clamp(-limit[j], limit[j]));
+        let delayed = |line: &mut VecDeque<[f64; 3]>, t: [f64; 3]| {
+            line.push_back(saturate(t));
+            line.pop_front().unwrap_or([0.0; 3])
+        };
+        self.applied_torque_nm = Pair {
+            master: delayed(&mut self.delay_line.master, torque_nm.master),
+            slave: delayed(&mut self.delay_line.slave, torque_nm.slave),
+        };
+        let velocity = self.true_velocities_rad_s();
+        for (arm, motor, omega) in [
+            (
+                &self.arms.master,
+                self.applied_torque_nm.master,
+                velocity.master,
+            ),
+            (
+                &self.arms.slave,
+                self.applied_torque_nm.slave,
+                velocity.slave,
+            ),
+        ] {
+            let friction = self.friction_nm(&omega);
+            arm.reset_torques(&mut self.world);
+            arm.add_joint_torques(
+                &mut self.world,
+                &std::array::from_fn(|j| motor[j] + friction[j]),
+            );
+        }
+        if self.hand_force_n != [0.0; 3] {
+            let tool = self.arms.master.tool_position_world_m(&self.world);
+            let force = Vector::new(
+                self.hand_force_n[0] as Real,
+                self.hand_force_n[1] as Real,
+                self.hand_force_n[2] as Real,
+            );
+            let point = Vector::new(tool[0] as Real, tool[1] as Real, tool[2] as Real);
+            if let Some(rb) = self.world.bodies.get_mut(self.arms.master.forearm) {
+                rb.add_force_at_point(force, point, true);
+            }
+        }
+        self.world.step();
+        self.tick += 1;
+        Ok(())
+    }
+
+    fn torque_limit_nm(&self) -> [f64; 3] {
+        self.device.motor.torque_limit_nm
+    }
+}
+
+/// One encoder count [rad]; 0 for an ideal encoder.
+fn encoder_count_rad(counts_per_rev: u32) -> f64 {
+    if counts_per_rev == 0 {
+        0.0
+    } else {
+        std::f64::consts::TAU / f64::from(counts_per_rev)
+    }
+}
+
+/// Clears Rapier's default joint damping and sets the rotor inertias as armature.
+fn configure_multibody(world: &mut PhysicsWorld, arm: &TouchArm, rotor_inertia_kg_m2: &[f64; 3]) {
+    let ids: Vec<_> = [arm.turret, arm.upper_arm]
+        .iter()
+        .filter_map(|b| world.multibody_joints.rigid_body_link(*b).copied())
+        .collect();
+    let Some(first) = ids.first() else { return };
+    if let Some(mb) = world.multibody_joints.get_multibody_mut(first.multibody) {
+        mb.damping_mut().fill(0.0);
+        let assembly: Vec<usize> = ids
+            .iter()
+            .filter_map(|id| mb.link(id.id).map(|l| l.assembly_id()))
+            .collect();
+        for (j, a) in assembly.into_iter().enumerate() {
+            // joints 1 and 2 are multibody coordinates q1 = θ1, q2 = θ2: their rotors map 1:1.
+            mb.armature_mut()[a] = rotor_inertia_kg_m2[j] as Real;
+        }
+    }
+}
+
+/// Checks that `robot` is the three-joint Touch chain and reads its lengths.
+fn touch_geometry(robot: &urdf_rs::Robot) -> Result<Geometry, String> {
+    let joint = |name: &str, parent: &str, child: &str| {
+        let j = robot
+            .joints
+            .iter()
+            .find(|j| j.name == name)
+            .ok_or_else(|| {
+                format!("joint `{name}` missing (expected joint1..joint3 of a Touch)")
+            })?;
+        if j.parent.link != parent || j.child.link != child {
+            return Err(format!(
+                "joint `{name}` must connect `{parent}` → `{child}`"
+            ));
+        }
+        if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
+            return Err(format!("joint `{name}` must be revolute"));
+        }
+        Ok(j)
+    };
+    let j1 = joint("joint1", "base", "turret")?;
+    let j2 = joint("joint2", "turret", "upper_arm")?;
+    let j3 = joint("joint3", "upper_arm", "forearm")?;
+    for l in &robot.links {
+        if !(l.inertial.mass.value > 0.0) {
+            return Err(format!("link `{}` needs a positive <mass>", l.name));
+        }
+    }
+    let upper_arm_m = j3.origin.xyz[0];
+    if !(0.01..1.0).contains(&upper_arm_m) {
+        return Err(format!(
+            "joint3 origin x = {upper_arm_m} m: expected the upper-arm length, 0.01–1 m"
+        ));
+    }
+    Ok(Geometry {
+        shoulder_height_m: j1.origin.xyz[2] + j2.origin.xyz[2],
+        upper_arm_m,
+        tool_m: 0.133,
+    })
+}
+
+#[cfg(test)]
+impl SimRig {
+    /// Pushes a torque into both arms' delay lines, so a test sees it act at once.
+    pub(crate) fn delay_line_prefill(&mut self, slave_torque_nm: [f64; 3]) {
+        self.delay_line.slave.pop_front();
+        self.delay_line.slave.push_back(slave_torque_nm);
+    }
+
+    /// Teleports the slave (tests only).
+    pub(crate) fn set_pose_for_test(&mut self, theta_rad: [f64; 3]) {
+        self.arms.slave.set_pose(&mut self.world, &theta_rad);
+    }
+}

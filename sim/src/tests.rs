@@ -1,0 +1,194 @@
+//! Checks of the simulated Touch against Table I and against its own kinematics.
+
+use control::{Pair, PlantModel, Rig};
+
+use crate::{kinematics, SimRig};
+
+/// Velocity change over one 1 ms step from rest at `pose` under joint torques `tau`.
+fn one_step_velocity(pose: [f64; 3], tau: [f64; 3]) -> [f64; 3] {
+    let mut rig = SimRig::shipped(
+        Pair {
+            master: [0.0, 0.3, 0.3],
+            slave: pose,
+        },
+        1,
+    )
+    .expect("rig");
+    // Torques act immediately and friction is zero at rest: undo the transport delay by
+    // pre-filling it.
+    for _ in 0..rig.device().motor.actuation_delay_ticks {
+        rig.delay_line_prefill(tau);
+    }
+    rig.apply_torques(&Pair {
+        master: [0.0; 3],
+        slave: tau,
+    })
+    .expect("step");
+    rig.true_velocities_rad_s().slave
+}
+
+/// Joint-space inertia `M(θ)` [kg·m²] the simulation integrates, identified from the
+/// velocity response to unit torque pulses on each joint (gravity cancels in the
+/// difference): `M = (Δθ̇/Δτ·dt)⁻¹`.
+fn identified_inertia(pose: [f64; 3]) -> nalgebra::Matrix3<f64> {
+    let dt = control::CONTROL_PERIOD_S;
+    let base = one_step_velocity(pose, [0.0; 3]);
+    let pulse = 0.01;
+    let mut minv = nalgebra::Matrix3::zeros();
+    for j in 0..3 {
+        let mut tau = [0.0; 3];
+        tau[j] = pulse;
+        let v = one_step_velocity(pose, tau);
+        for i in 0..3 {
+            minv[(i, j)] = (v[i] - base[i]) / (pulse * dt);
+        }
+    }
+    minv.try_inverse().expect("invertible")
+}
+
+#[test]
+fn joint_space_inertia_at_the_reset_pose_matches_table_i() {
+    let m = identified_inertia([0.0, 0.0, 0.0]);
+    eprintln!("M(θ = 0) [kg·m²] = {m:.4e}");
+    eprintln!(
+        "M(task pose) = {:.4e}",
+        identified_inertia([0.0, 0.2, 0.76])
+    );
+    for (j, table) in PlantModel::PAPER.inertia_kg_m2.iter().enumerate() {
+        let rel = m[(j, j)] / table - 1.0;
+        assert!(
+            rel.abs() < 0.10,
+            "J{} = {:.3e} vs Table I {:.3e} ({:+.1} %)",
+            j + 1,
+            m[(j, j)],
+            table,
+            100.0 * rel
+        );
+    }
+}
+
+#[test]
+fn gravity_torques_follow_the_model_of_table_i() {
+    // Hold the slave still with a stiff PD law; at rest the motor torque equals the
+    // gravity load (friction vanishes at zero velocity). Compare with the model's
+    // G1 cos θ2 + G2 sin θ2 and G3 sin θ3 at several poses.
+    let model = PlantModel::PAPER;
+    for pose in [
+        [0.0, 0.0, 0.0],
+        [0.2, 0.3, 0.6],
+        [-0.3, 0.6, 1.0],
+        [0.0, -0.2, 0.3],
+    ] {
+        let mut rig = SimRig::shipped(
+            Pair {
+                master: [0.0, 0.3, 0.3],
+                slave: pose,
+            },
+            2,
+        )
+        .expect("rig");
+        let mut tau = [0.0; 3];
+        for _ in 0..3000 {
+            let th = rig.true_angles_rad().slave;
+            let w = rig.true_velocities_rad_s().slave;
+            tau = std::array::from_fn(|j| {
+                20.0 * (pose[j] - th[j]) - 0.3 * w[j] + model.gravity_torque_nm(&th)[j]
+            });
+            rig.apply_torques(&Pair {
+                master: [0.0; 3],
+                slave: tau,
+            })
+            .expect("step");
+        }
+        let th = rig.true_angles_rad().slave;
+        let pd: [f64; 3] = std::array::from_fn(|j| 20.0 * (pose[j] - th[j]));
+        let g = model.gravity_torque_nm(&th);
+        for j in 1..3 {
+            // the PD part is what the model misses
+            let full = model.gravity_torque_nm(&th)[j].abs().max(0.02);
+            assert!(
+                pd[j].abs() < 0.10 * full,
+                "pose {pose:?} joint {}: sim needs {:.4} N·m, model {:.4}",
+                j + 1,
+                tau[j],
+                g[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn tool_point_follows_the_analytic_kinematics() {
+    for pose in [[0.0, 0.0, 0.0], [0.4, 0.3, 0.9], [-0.5, 1.0, 0.2]] {
+        let rig = SimRig::shipped(
+            Pair {
+                master: [0.0; 3],
+                slave: pose,
+            },
+            3,
+        )
+        .expect("rig");
+        let arm = &rig.arms().slave;
+        let p = arm.tool_position_world_m(rig.world());
+        let q = kinematics::tool_position_m(&arm.geometry, &pose);
+        for k in 0..3 {
+            assert!(
+                (p[k] - arm.base_m[k] - q[k]).abs() < 1e-5,
+                "pose {pose:?}: {p:?} vs {q:?}"
+            );
+        }
+        let th = rig.true_angles_rad().slave;
+        for j in 0..3 {
+            assert!((th[j] - pose[j]).abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_run_and_encoders_quantise() {
+    let run = |seed| {
+        let mut rig = SimRig::shipped(
+            Pair {
+                master: [0.0, 0.2, 0.4],
+                slave: [0.1, 0.3, 0.5],
+            },
+            seed,
+        )
+        .expect("rig");
+        let mut out = Vec::new();
+        for k in 0..500 {
+            let t = 0.05 * (k as f64 * 0.01).sin();
+            let angles = rig.read_angles().expect("read");
+            out.push(angles.slave);
+            rig.apply_torques(&Pair {
+                master: [t, 0.1, 0.05],
+                slave: [-t, 0.12, 0.04],
+            })
+            .expect("step");
+        }
+        out
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7), run(8), "the seed sets the encoders' phase");
+    let count = std::f64::consts::TAU / 15000.0;
+    let mut rig = SimRig::shipped(
+        Pair {
+            master: [0.0; 3],
+            slave: [0.1234567, 0.3, 0.5],
+        },
+        9,
+    )
+    .expect("rig");
+    let read = rig.read_angles().expect("read").slave;
+    assert!((read[0] - 0.1234567).abs() <= 0.5 * count + 1e-12);
+    // readings differ from one another only by whole counts
+    let read2 = {
+        rig.set_pose_for_test([0.1234567 + 3.3 * count, 0.3, 0.5]);
+        rig.read_angles().expect("read").slave
+    };
+    let counts = (read2[0] - read[0]) / count;
+    assert!(
+        (counts - counts.round()).abs() < 1e-6 && (counts.round() - 3.0).abs() <= 1.0,
+        "{counts}"
+    );
+}

@@ -13,6 +13,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use anyhow::{anyhow, bail, Context, Result};
+use plotters::chart::MeshStyle;
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::coord::types::RangedCoordf64;
@@ -33,6 +34,7 @@ pub struct BodePoint {
 }
 
 /// A named line series for [`line_plot`].
+#[allow(dead_code, reason = "generic helper for upcoming commands")]
 #[derive(Debug, Clone, Copy)]
 pub struct Series<'a> {
     /// Legend entry; an empty label leaves the series out of the legend.
@@ -79,6 +81,7 @@ pub fn bode_plot(
 ///
 /// Fails with "no points to plot" if no series holds a finite point, and with
 /// an error naming the file if a directory or image cannot be written.
+#[allow(dead_code, reason = "generic helper for upcoming commands")]
 pub fn line_plot(
     series: &[Series<'_>],
     title: &str,
@@ -229,6 +232,18 @@ where
     Ok(AXIS_DESC_FONT as u32 + 8 + widest + 2 * TICK_MARK as u32 + 4)
 }
 
+/// Applies the shared look (fonts, grid, axis lines, tick marks) to a mesh.
+fn style_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.label_style(text_style(TICK_FONT))
+        .axis_desc_style(text_style(AXIS_DESC_FONT))
+        .bold_line_style(MAJOR_GRID.stroke_width(1))
+        .light_line_style(MINOR_GRID.stroke_width(1))
+        .axis_style(AXIS_COLOR.stroke_width(1))
+        .set_all_tick_mark_size(TICK_MARK)
+}
+
 /// Draws a frame around the plotting area of `chart`, two pixels wide on
 /// every side: the axis lines the mesh draws just outside the left and bottom
 /// edges supply the second pixel there.
@@ -255,12 +270,50 @@ where
 // Axes
 // ---------------------------------------------------------------------------
 
+/// How the tick labels of a linear axis are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TickFormat {
+    /// Fixed-point with this many decimals, e.g. "-0.25".
+    Fixed(usize),
+    /// Scientific with this many decimals in the mantissa, e.g. "2.5e7".
+    Scientific(usize),
+}
+
+impl TickFormat {
+    /// The format for multiples of `step` up to `max_abs` in magnitude:
+    /// fixed-point unless that would need very long labels.
+    fn for_ticks(step: f64, max_abs: f64) -> Self {
+        if !(step.is_finite() && step > 0.0) {
+            return TickFormat::Fixed(0);
+        }
+        let step_exp = step.log10().floor();
+        let max_exp = if max_abs > 0.0 && max_abs.is_finite() {
+            max_abs.log10().floor()
+        } else {
+            step_exp
+        };
+        if max_exp >= 6.0 || step_exp <= -5.0 {
+            TickFormat::Scientific((max_exp.max(step_exp) - step_exp).clamp(0.0, 12.0) as usize)
+        } else {
+            TickFormat::Fixed(decimals_for(step))
+        }
+    }
+
+    fn format(self, value: f64) -> String {
+        match self {
+            TickFormat::Fixed(decimals) => format_fixed(value, decimals),
+            TickFormat::Scientific(_) if value == 0.0 => "0".to_owned(),
+            TickFormat::Scientific(decimals) => format!("{value:.decimals$e}"),
+        }
+    }
+}
+
 /// A linear axis with "nice" tick positions.
 #[derive(Debug, Clone)]
 struct LinearAxis {
     range: Range<f64>,
     ticks: Vec<f64>,
-    decimals: usize,
+    format: TickFormat,
 }
 
 impl LinearAxis {
@@ -279,9 +332,11 @@ impl LinearAxis {
         let pad = (hi - lo) * LINEAR_PAD;
         let range = (lo - pad)..(hi + pad);
         let step = step(range.end - range.start);
+        let ticks = ticks_in(&range, step);
+        let max_abs = ticks.iter().fold(0.0_f64, |m, t| m.max(t.abs()));
         Self {
-            ticks: ticks_in(&range, step),
-            decimals: decimals_for(step),
+            format: TickFormat::for_ticks(step, max_abs),
+            ticks,
             range,
         }
     }
@@ -306,7 +361,7 @@ impl LinearAxis {
 
     /// Formats a tick value with the precision implied by the tick step.
     fn label(&self, value: f64) -> String {
-        format_fixed(value, self.decimals)
+        self.format.format(value)
     }
 
     /// All tick labels of this axis.
@@ -480,7 +535,7 @@ fn log_ticks(range: &Range<f64>) -> (Vec<f64>, Vec<f64>) {
     let first = (range.start.log10().floor() as i32).max(-324);
     let last = (range.end.log10().ceil() as i32).min(309);
     let inside = |v: &f64| range.contains(v);
-    // Candidate positions as (exponent, mantissa) pairs.
+    // Candidate positions as (exponent, mantissa, value).
     let candidates: Vec<(i32, u32, f64)> = (first..=last)
         .flat_map(|e| (1..=9u32).map(move |m| (e, m, f64::from(m) * 10f64.powi(e))))
         .filter(|(_, _, v)| inside(v))
@@ -634,14 +689,14 @@ struct Spot {
     rect: PixelRect,
 }
 
-/// Picks the first of `spots` (which must not be empty) that lies inside the
-/// plotting area and keeps clear of every polyline in `obstacles`; failing
-/// that, the first one inside the plotting area, or else the first.
+/// Picks the first of `spots` that lies inside the plotting area and keeps
+/// clear of every polyline in `obstacles`; failing that, the first one inside
+/// the plotting area, or else the first.
 fn pick_spot<DB: DrawingBackend>(
     chart: &BodeChart<'_, DB>,
     spots: &[Spot],
     obstacles: &[Vec<BackendCoord>],
-) -> Spot {
+) -> Option<Spot> {
     let (x, y) = chart.plotting_area().get_pixel_range();
     let area = PixelRect::new(x.start, y.start, x.end, y.end);
     let placed = |spot: &Spot| spot.rect.shifted(chart.backend_coord(&spot.anchor));
@@ -651,10 +706,6 @@ fn pick_spot<DB: DrawingBackend>(
         let rect = placed(spot).grown(4);
         !obstacles.iter().any(|line| rect.meets_polyline(line))
     };
-    let fallback = Spot {
-        anchor: (0.0, 0.0),
-        rect: PixelRect::new(0, 0, 0, 0),
-    };
     spots
         .iter()
         .filter(inside)
@@ -662,7 +713,6 @@ fn pick_spot<DB: DrawingBackend>(
         .or_else(|| spots.iter().find(inside))
         .or_else(|| spots.first())
         .copied()
-        .unwrap_or(fallback)
 }
 
 /// Pixel size of `text` in `style`, as `i32` for offset arithmetic.
@@ -811,17 +861,10 @@ impl<'a> BodeFigure<'a> {
         let y_fmt = |v: &f64| axis.label(*v);
         // The frequency axis is labelled on the phase panel only.
         let x_fmt = |_: &f64| String::new();
-        chart
-            .configure_mesh()
+        style_mesh(&mut chart.configure_mesh())
             .y_desc("Gain [dB]")
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .label_style(text_style(TICK_FONT))
-            .axis_desc_style(text_style(AXIS_DESC_FONT))
-            .bold_line_style(MAJOR_GRID.stroke_width(1))
-            .light_line_style(MINOR_GRID.stroke_width(1))
-            .axis_style(AXIS_COLOR.stroke_width(1))
-            .set_all_tick_mark_size(TICK_MARK)
             .draw()?;
         draw_frame(&chart)?;
 
@@ -893,7 +936,9 @@ impl<'a> BodeFigure<'a> {
             end(near, true),
             end(near, false),
         ];
-        let spot = pick_spot(chart, &spots, &[self.gain_pixels(chart)]);
+        let Some(spot) = pick_spot(chart, &spots, &[self.gain_pixels(chart)]) else {
+            return Ok(());
+        };
         let origin = (spot.rect.x0, spot.rect.y0);
         chart.draw_series(std::iter::once(
             EmptyElement::at(spot.anchor)
@@ -947,7 +992,9 @@ impl<'a> BodeFigure<'a> {
         let (x_px, _) = chart.plotting_area().get_pixel_range();
         let level_y = chart.backend_coord(&(bw, MINUS_3DB)).1;
         let level = vec![(x_px.start, level_y), (x_px.end, level_y)];
-        let spot = pick_spot(chart, &spots, &[self.gain_pixels(chart), level]);
+        let Some(spot) = pick_spot(chart, &spots, &[self.gain_pixels(chart), level]) else {
+            return Ok(());
+        };
 
         let r = spot.rect;
         chart.draw_series(std::iter::once(
@@ -984,18 +1031,11 @@ impl<'a> BodeFigure<'a> {
             .build_cartesian_2d(self.freq_axis.spec(), axis.spec())?;
         let y_fmt = |v: &f64| axis.label(*v);
         let x_fmt = |v: &f64| format_frequency(*v);
-        chart
-            .configure_mesh()
+        style_mesh(&mut chart.configure_mesh())
             .x_desc("Frequency [Hz]")
             .y_desc("Phase [deg]")
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .label_style(text_style(TICK_FONT))
-            .axis_desc_style(text_style(AXIS_DESC_FONT))
-            .bold_line_style(MAJOR_GRID.stroke_width(1))
-            .light_line_style(MINOR_GRID.stroke_width(1))
-            .axis_style(AXIS_COLOR.stroke_width(1))
-            .set_all_tick_mark_size(TICK_MARK)
             .draw()?;
         draw_frame(&chart)?;
 
@@ -1143,18 +1183,11 @@ impl Figure for LineFigure<'_> {
             .build_cartesian_2d(self.x_axis.spec(), self.y_axis.spec())?;
         let x_fmt = |v: &f64| self.x_axis.label(*v);
         let y_fmt = |v: &f64| self.y_axis.label(*v);
-        chart
-            .configure_mesh()
+        style_mesh(&mut chart.configure_mesh())
             .x_desc(self.x_label)
             .y_desc(self.y_label)
             .x_label_formatter(&x_fmt)
             .y_label_formatter(&y_fmt)
-            .label_style(text_style(TICK_FONT))
-            .axis_desc_style(text_style(AXIS_DESC_FONT))
-            .bold_line_style(MAJOR_GRID.stroke_width(1))
-            .light_line_style(MINOR_GRID.stroke_width(1))
-            .axis_style(AXIS_COLOR.stroke_width(1))
-            .set_all_tick_mark_size(TICK_MARK)
             .draw()?;
         draw_frame(&chart)?;
 
@@ -1412,6 +1445,11 @@ mod tests {
         assert_eq!(format_frequency(3.4000000000000004), "3.4");
         assert_eq!(degree_step(180.0), 30.0);
         assert_eq!(nice_step(50.0), 10.0);
+        let axis = LinearAxis::new(0.0, 4.1e7, nice_step);
+        assert_eq!(axis.label(2e7), "2e7");
+        let axis = LinearAxis::new(-1.0, 1.0, nice_step);
+        let labels: Vec<String> = axis.labels().collect();
+        assert_eq!(labels, ["-1.0", "-0.5", "0.0", "0.5", "1.0"]);
         let (major, minor) = log_ticks(&(0.05..250.0));
         let labels: Vec<String> = major.iter().map(|&v| format_frequency(v)).collect();
         assert_eq!(labels, ["0.1", "1", "10", "100"]);

@@ -201,7 +201,7 @@ mod tests {
         assert!(err.contains("counts_per_rev"), "{err}");
         std::fs::write(
             &path,
-            shipped.replace("[0.20, 0.35, 0.20]", "[0.20, -0.35, 0.20]"),
+            shipped.replace("[0.18, 0.35, 0.20]", "[0.18, -0.35, 0.20]"),
         )
         .expect("write");
         let err = DeviceParams::load(&path)

@@ -1,0 +1,235 @@
+//! Command-line arguments (close to the flags) and their conversion into validated
+//! configurations (close to the experiments).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use clap::{Args, Parser, Subcommand};
+
+use crate::{bench, bode, plot, teleop};
+
+/// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
+/// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
+/// around which the Bode response is measured.
+pub const TASK_POSE_RAD: [f64; 3] = [0.0, 0.2, 0.76];
+
+/// Amplitude of joint 1 in the erasing strokes [rad] (an arc of ±5.9 cm at the
+/// eraser's 0.236 m reach): the amplitude at which the bandwidth is quoted.
+pub const STROKE_AMPLITUDE_RAD: f64 = 0.25;
+
+#[derive(Debug, Parser)]
+#[command(name = "simbench", version, about = "Variable-speed contact-rich imitation learning testbed (Sakaino et al.) on a simulated Geomagic Touch pair")]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Frequency response θ_s^res/θ_s^cmd of a slave joint in free motion (paper Fig. 8).
+    Bode(BodeArgs),
+    /// Bilateral control with a scripted hand: free-motion tracking and action–reaction at a wall.
+    Teleop(TeleopArgs),
+    /// Speed of the two-arm bilateral loop: simulated seconds per wall-clock second.
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct BodeArgs {
+    /// Device file (torque limits, delay, friction, encoder; names the URDF).
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Joint to excite: 1 (base yaw), 2 (shoulder) or 3 (elbow).
+    #[arg(long, default_value_t = 1)]
+    joint: i64,
+    /// Amplitude of the commanded sine [rad]. Default: the erasing stroke's amplitude.
+    #[arg(long, default_value_t = STROKE_AMPLITUDE_RAD)]
+    amplitude_rad: f64,
+    /// Lowest frequency [Hz].
+    #[arg(long, default_value_t = 0.5)]
+    f_min_hz: f64,
+    /// Highest frequency [Hz].
+    #[arg(long, default_value_t = 8.0)]
+    f_max_hz: f64,
+    /// Number of log-spaced frequencies.
+    #[arg(long, default_value_t = 25)]
+    points: usize,
+    /// Slave pose θ1,θ2,θ3 [rad] around which the joint oscillates. Default: the erasing pose.
+    #[arg(long, value_delimiter = ',', num_args = 3)]
+    pose_rad: Option<Vec<f64>>,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Threads to run frequencies on.
+    #[arg(long, default_value_t = default_jobs())]
+    jobs: usize,
+    /// Print the result as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Directory for bode.png, bode.svg and bode.json.
+    #[arg(long, default_value = "out/bode")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct TeleopArgs {
+    /// Device file (torque limits, delay, friction, encoder; names the URDF).
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Peak hand force on the master in free motion [N].
+    #[arg(long, default_value_t = 1.0)]
+    hand_force_n: f64,
+    /// Hand force pressing the slave against the wall [N].
+    #[arg(long, default_value_t = 1.0)]
+    press_force_n: f64,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct BenchArgs {
+    /// Device file (torque limits, delay, friction, encoder; names the URDF).
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Simulated seconds to run.
+    #[arg(long, default_value_t = 20.0)]
+    duration_s: f64,
+    /// Print the result as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Bode(args) => run_bode(args),
+        Command::Teleop(args) => run_teleop(args),
+        Command::Bench(args) => run_bench(args),
+    }
+}
+
+fn bode_config(a: &BodeArgs) -> anyhow::Result<bode::BodeConfig> {
+    if !(1..=3).contains(&a.joint) {
+        bail!("--joint {}: no such joint; expected 1 (base yaw), 2 (shoulder) or 3 (elbow)", a.joint);
+    }
+    if !(a.amplitude_rad > 0.0 && a.amplitude_rad <= 0.8) {
+        bail!("--amplitude-rad {}: expected an amplitude in (0, 0.8] rad", a.amplitude_rad);
+    }
+    if !(a.f_min_hz > 0.0 && a.f_min_hz.is_finite()) {
+        bail!("--f-min-hz {}: expected a positive frequency", a.f_min_hz);
+    }
+    if !(a.f_max_hz > a.f_min_hz && a.f_max_hz <= 50.0) {
+        bail!("frequency range {}–{} Hz is empty or inverted: expected f-min < f-max ≤ 50 Hz", a.f_min_hz, a.f_max_hz);
+    }
+    if !(2..=200).contains(&a.points) {
+        bail!("--points {}: expected 2 to 200 frequencies", a.points);
+    }
+    let pose_rad = match &a.pose_rad {
+        None => TASK_POSE_RAD,
+        Some(v) => {
+            let p: [f64; 3] = v.as_slice().try_into().context("--pose-rad: expected three angles θ1,θ2,θ3")?;
+            if p.iter().any(|x| !x.is_finite() || x.abs() > 1.5) {
+                bail!("--pose-rad {p:?}: expected three finite angles within ±1.5 rad");
+            }
+            p
+        }
+    };
+    if a.jobs == 0 {
+        bail!("--jobs 0: expected at least one thread");
+    }
+    Ok(bode::BodeConfig {
+        joint: (a.joint - 1) as usize,
+        amplitude_rad: a.amplitude_rad,
+        freqs_hz: bode::log_space(a.f_min_hz, a.f_max_hz, a.points),
+        pose_rad,
+        settle_s: 2.0,
+        periods: 4,
+        seed: a.seed,
+    })
+}
+
+fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
+    let cfg = bode_config(&args)?;
+    let device = sim::DeviceParams::load(&args.device)?;
+    prepare_out_dir(&args.out)?;
+    let result = bode::run_sim(&cfg, &device, args.jobs)?;
+    let title = format!(
+        "θs{j}res / θs{j}cmd, free motion, amplitude {:.2} rad",
+        cfg.amplitude_rad,
+        j = cfg.joint + 1
+    );
+    let png = args.out.join("bode.png");
+    let svg = args.out.join("bode.svg");
+    plot::bode_plot(&result.points, result.bandwidth_hz, &title, &png, &svg)?;
+    let json = serde_json::to_string_pretty(&result)?;
+    std::fs::write(args.out.join("bode.json"), &json).with_context(|| format!("writing {}", args.out.display()))?;
+    if args.json {
+        println!("{json}");
+    } else {
+        println!("joint {} | amplitude {:.3} rad | pose {:?} rad", result.joint, result.amplitude_rad, result.pose_rad);
+        println!("{:>10} {:>10} {:>10}", "freq [Hz]", "gain [dB]", "phase [°]");
+        for p in &result.points {
+            println!("{:>10.3} {:>10.2} {:>10.1}", p.freq_hz, p.gain_db, p.phase_deg);
+        }
+        match result.bandwidth_hz {
+            Some(bw) => println!("bandwidth (−3 dB): {bw:.2} Hz"),
+            None => println!("bandwidth: the gain does not fall below −3 dB in this range"),
+        }
+        println!("plot: {} and {}", png.display(), svg.display());
+    }
+    Ok(())
+}
+
+fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
+    for (name, v) in [("--hand-force-n", args.hand_force_n), ("--press-force-n", args.press_force_n)] {
+        if !(v > 0.0 && v <= 3.3) {
+            bail!("{name} {v}: expected a force in (0, 3.3] N (the Touch's peak force)");
+        }
+    }
+    let device = sim::DeviceParams::load(&args.device)?;
+    let report = teleop::run(&device, &teleop::TeleopConfig {
+        hand_force_n: args.hand_force_n,
+        press_force_n: args.press_force_n,
+        seed: args.seed,
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(())
+}
+
+fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
+    if !(args.duration_s > 0.0 && args.duration_s <= 3600.0) {
+        bail!("--duration-s {}: expected (0, 3600] s", args.duration_s);
+    }
+    let device = sim::DeviceParams::load(&args.device)?;
+    let r = bench::bilateral_loop(&device, args.duration_s)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!(
+            "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)",
+            r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
+        );
+    }
+    Ok(())
+}
+
+/// Creates `dir` (and parents), failing with a clear message if it cannot be written.
+fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let probe = dir.join(".simbench-write-test");
+    std::fs::write(&probe, b"").with_context(|| format!("output directory {} is not writable", dir.display()))?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
+}

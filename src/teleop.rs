@@ -1,0 +1,157 @@
+//! `simbench teleop`: four-channel bilateral control with a scripted hand on the
+//! master. In free motion the slave must track the master; pressing a rigid wall,
+//! the law of action and reaction `τ_m + τ_s = 0` must hold.
+
+use std::f64::consts::TAU;
+use std::fmt;
+
+use control::Pair;
+use serde::Serialize;
+use sim::{kinematics, DeviceParams, SimRig, Wall};
+
+use crate::{cli::TASK_POSE_RAD, rigloop::BilateralLoop};
+
+/// A validated teleoperation experiment.
+#[derive(Debug, Clone)]
+pub struct TeleopConfig {
+    /// Peak hand force in free motion [N].
+    pub hand_force_n: f64,
+    /// Hand force pressing the slave onto the wall [N].
+    pub press_force_n: f64,
+    /// Seed of the simulation.
+    pub seed: u64,
+}
+
+/// Free-motion phase: the hand swings the master sideways and in and out.
+#[derive(Debug, Clone, Serialize)]
+pub struct FreeMotion {
+    /// Duration [s] (the first 0.5 s are not scored).
+    pub duration_s: f64,
+    /// `max |θ_m − θ_s|` per joint [rad].
+    pub max_tracking_error_rad: [f64; 3],
+    /// Peak-to-peak excursion of the master per joint [rad].
+    pub master_excursion_rad: [f64; 3],
+}
+
+/// Contact phase: the hand pushes the master forward; the slave presses a rigid wall.
+#[derive(Debug, Clone, Serialize)]
+pub struct WallContact {
+    /// Duration of the scored steady press [s].
+    pub press_s: f64,
+    /// Mean normal contact force during the press [N].
+    pub mean_contact_force_n: f64,
+    /// `max |J_sᵀ·F_contact|` per joint during the press [N·m].
+    pub max_contact_torque_nm: [f64; 3],
+    /// `max |τ_m + τ_s|` per joint during the press [N·m] (reaction-force observers).
+    pub max_action_reaction_nm: [f64; 3],
+    /// `max |τ_m + τ_s| / max |τ_contact|`, over the joints that carry the contact.
+    pub action_reaction_ratio: f64,
+    /// `max |τ_s + J_sᵀ·F_contact|` per joint [N·m]: the slave RFOB's error against the true contact torque.
+    pub max_rfob_error_nm: [f64; 3],
+}
+
+/// Both phases.
+#[derive(Debug, Clone, Serialize)]
+pub struct TeleopReport {
+    /// Free motion.
+    pub free: FreeMotion,
+    /// Pressing the wall.
+    pub wall: WallContact,
+}
+
+/// Runs both phases.
+pub fn run(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<TeleopReport> {
+    Ok(TeleopReport { free: free_motion(device, cfg)?, wall: wall_contact(device, cfg)? })
+}
+
+fn ramp(t: f64, rise_s: f64) -> f64 {
+    (t / rise_s).clamp(0.0, 1.0)
+}
+
+fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<FreeMotion> {
+    let rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, cfg.seed)?;
+    let mut lp = BilateralLoop::new(rig);
+    let duration_s = 6.0;
+    let dt = control::CONTROL_PERIOD_S;
+    let mut err = [0.0f64; 3];
+    let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+    for k in 0..(duration_s / dt) as usize {
+        let t = k as f64 * dt;
+        let a = cfg.hand_force_n * ramp(t, 0.5);
+        lp.rig.set_hand_force_n([0.4 * a * (TAU * 0.7 * t).sin(), a * (TAU * 1.1 * t).sin(), 0.0]);
+        lp.tick()?;
+        if t >= 0.5 {
+            let th = lp.rig.true_angles_rad();
+            for j in 0..3 {
+                err[j] = err[j].max((th.master[j] - th.slave[j]).abs());
+                lo[j] = lo[j].min(th.master[j]);
+                hi[j] = hi[j].max(th.master[j]);
+            }
+        }
+    }
+    Ok(FreeMotion {
+        duration_s,
+        max_tracking_error_rad: err,
+        master_excursion_rad: std::array::from_fn(|j| hi[j] - lo[j]),
+    })
+}
+
+fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<WallContact> {
+    let mut rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, cfg.seed)?;
+    // A wall 1 cm ahead of the slave's tool, facing it (the tool reaches along +x at θ1 = 0).
+    let tool = rig.arms().slave.tool_position_world_m(rig.world());
+    rig.add_wall(Wall { point_m: [tool[0] + 0.015, tool[1], tool[2]], normal: [-1.0, 0.0, 0.0] });
+    let mut lp = BilateralLoop::new(rig);
+    let dt = control::CONTROL_PERIOD_S;
+    let (push_s, settle_s, press_s) = (1.0, 1.5, 2.0);
+    let mut contact_torque = [0.0f64; 3];
+    let mut action_reaction = [0.0f64; 3];
+    let mut rfob_error = [0.0f64; 3];
+    let mut force_sum = 0.0;
+    let mut n = 0usize;
+    let total = ((push_s + settle_s + press_s) / dt) as usize;
+    for k in 0..total {
+        let t = k as f64 * dt;
+        lp.rig.set_hand_force_n([cfg.press_force_n * ramp(t, push_s), 0.0, 0.0]);
+        let tick = lp.tick()?;
+        if t >= push_s + settle_s {
+            let f = lp.rig.tool_contact_force_n();
+            let th = lp.rig.true_angles_rad().slave;
+            let tau_c = kinematics::joint_torque_from_tool_force(&lp.rig.arms().slave.geometry, &th, &f);
+            let (m, s) = (tick.response.master.torque_nm, tick.response.slave.torque_nm);
+            for j in 0..3 {
+                contact_torque[j] = contact_torque[j].max(tau_c[j].abs());
+                action_reaction[j] = action_reaction[j].max((m[j] + s[j]).abs());
+                // the slave exerts −τ_c on the wall
+                rfob_error[j] = rfob_error[j].max((s[j] + tau_c[j]).abs());
+            }
+            force_sum += (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            n += 1;
+        }
+    }
+    let carried: Vec<usize> = (0..3).filter(|&j| contact_torque[j] > 0.2 * contact_torque.iter().fold(0.0f64, |a, b| a.max(*b))).collect();
+    let ratio = carried.iter().map(|&j| action_reaction[j] / contact_torque[j]).fold(0.0, f64::max);
+    Ok(WallContact {
+        press_s,
+        mean_contact_force_n: force_sum / n.max(1) as f64,
+        max_contact_torque_nm: contact_torque,
+        max_action_reaction_nm: action_reaction,
+        action_reaction_ratio: ratio,
+        max_rfob_error_nm: rfob_error,
+    })
+}
+
+impl fmt::Display for TeleopReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mrad = |v: [f64; 3]| v.map(|x| format!("{:.1}", 1e3 * x)).join(", ");
+        writeln!(f, "free motion ({:.0} s, hand force on the master's tip):", self.free.duration_s)?;
+        writeln!(f, "  master excursion       [{}] mrad", mrad(self.free.master_excursion_rad))?;
+        writeln!(f, "  max |θm − θs|          [{}] mrad", mrad(self.free.max_tracking_error_rad))?;
+        writeln!(f, "slave pressing a rigid wall ({:.1} s steady press):", self.wall.press_s)?;
+        writeln!(f, "  mean contact force     {:.3} N", self.wall.mean_contact_force_n)?;
+        writeln!(f, "  max |τ_contact|        [{}] mN·m", mrad(self.wall.max_contact_torque_nm))?;
+        writeln!(f, "  max |τm + τs|          [{}] mN·m", mrad(self.wall.max_action_reaction_nm))?;
+        writeln!(f, "  max |τs − τ_contact|   [{}] mN·m", mrad(self.wall.max_rfob_error_nm))?;
+        writeln!(f, "  action–reaction error  {:.1} % of the contact torque", 100.0 * self.wall.action_reaction_ratio)
+    }
+}

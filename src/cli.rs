@@ -76,9 +76,9 @@ struct TeleopArgs {
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
-    /// Peak hand force on the master in free motion [N].
-    #[arg(long, default_value_t = 1.0)]
-    hand_force_n: f64,
+    /// Amplitude of the hand's sideways motion in free motion [m].
+    #[arg(long, default_value_t = 0.03)]
+    hand_amplitude_m: f64,
     /// Hand force pressing the slave against the wall [N].
     #[arg(long, default_value_t = 1.0)]
     press_force_n: f64,
@@ -189,14 +189,15 @@ fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
 }
 
 fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
-    for (name, v) in [("--hand-force-n", args.hand_force_n), ("--press-force-n", args.press_force_n)] {
-        if !(v > 0.0 && v <= 3.3) {
-            bail!("{name} {v}: expected a force in (0, 3.3] N (the Touch's peak force)");
-        }
+    if !(args.hand_amplitude_m > 0.0 && args.hand_amplitude_m <= 0.08) {
+        bail!("--hand-amplitude-m {}: expected (0, 0.08] m (the Touch's workspace is 0.16 m wide)", args.hand_amplitude_m);
+    }
+    if !(args.press_force_n > 0.0 && args.press_force_n <= 3.3) {
+        bail!("--press-force-n {}: expected a force in (0, 3.3] N (the Touch's peak force)", args.press_force_n);
     }
     let device = sim::DeviceParams::load(&args.device)?;
     let report = teleop::run(&device, &teleop::TeleopConfig {
-        hand_force_n: args.hand_force_n,
+        hand_amplitude_m: args.hand_amplitude_m,
         press_force_n: args.press_force_n,
         seed: args.seed,
     })?;

@@ -11,22 +11,32 @@ use sim::{kinematics, DeviceParams, SimRig, Wall};
 
 use crate::{cli::TASK_POSE_RAD, rigloop::BilateralLoop};
 
+/// Hand impedance at the stylus [N/m]: human arm end-point stiffness is 200–800 N/m in
+/// relaxed postures (Mussa-Ivaldi, Hogan & Bizzi 1985); the low end for a light grip.
+const HAND_STIFFNESS_N_M: f64 = 200.0;
+/// Hand damping [N·s/m] (Tsuji et al. 1995 report 5–20 N·s/m for the arm; a fingertip
+/// grip on a stylus is lighter).
+const HAND_DAMPING_N_S_M: f64 = 3.0;
+
 /// A validated teleoperation experiment.
 #[derive(Debug, Clone)]
 pub struct TeleopConfig {
-    /// Peak hand force in free motion [N].
-    pub hand_force_n: f64,
+    /// Amplitude of the hand's scripted sideways motion in free motion [m].
+    pub hand_amplitude_m: f64,
     /// Hand force pressing the slave onto the wall [N].
     pub press_force_n: f64,
     /// Seed of the simulation.
     pub seed: u64,
 }
 
-/// Free-motion phase: the hand swings the master sideways and in and out.
+/// Free-motion phase: the hand, a spring-damper on the stylus around a scripted
+/// path, swings the master sideways and in and out.
 #[derive(Debug, Clone, Serialize)]
 pub struct FreeMotion {
     /// Duration [s] (the first 0.5 s are not scored).
     pub duration_s: f64,
+    /// Peak force of the hand on the master's tip [N].
+    pub max_hand_force_n: f64,
     /// `max |θ_m − θ_s|` per joint [rad].
     pub max_tracking_error_rad: [f64; 3],
     /// Peak-to-peak excursion of the master per joint [rad].
@@ -71,14 +81,27 @@ fn ramp(t: f64, rise_s: f64) -> f64 {
 fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<FreeMotion> {
     let rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, cfg.seed)?;
     let mut lp = BilateralLoop::new(rig);
+    let start = lp.rig.arms().master.tool_position_world_m(lp.rig.world());
     let duration_s = 6.0;
     let dt = control::CONTROL_PERIOD_S;
     let mut err = [0.0f64; 3];
     let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+    let mut max_force: f64 = 0.0;
     for k in 0..(duration_s / dt) as usize {
         let t = k as f64 * dt;
-        let a = cfg.hand_force_n * ramp(t, 0.5);
-        lp.rig.set_hand_force_n([0.4 * a * (TAU * 0.7 * t).sin(), a * (TAU * 1.1 * t).sin(), 0.0]);
+        let a = cfg.hand_amplitude_m * ramp(t, 0.5);
+        let target = [start[0] + 0.4 * a * (TAU * 0.7 * t).sin(), start[1] + a * (TAU * 1.1 * t).sin(), start[2]];
+        let arm = &lp.rig.arms().master;
+        let tip = arm.tool_position_world_m(lp.rig.world());
+        let th = lp.rig.true_angles_rad().master;
+        let w = lp.rig.true_velocities_rad_s().master;
+        let jac = kinematics::tool_jacobian(&arm.geometry, &th);
+        let force: [f64; 3] = std::array::from_fn(|i| {
+            let v: f64 = (0..3).map(|j| jac[j][i] * w[j]).sum();
+            HAND_STIFFNESS_N_M * (target[i] - tip[i]) - HAND_DAMPING_N_S_M * v
+        });
+        max_force = max_force.max(force.iter().map(|f| f * f).sum::<f64>().sqrt());
+        lp.rig.set_hand_force_n(force);
         lp.tick()?;
         if t >= 0.5 {
             let th = lp.rig.true_angles_rad();
@@ -91,6 +114,7 @@ fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Free
     }
     Ok(FreeMotion {
         duration_s,
+        max_hand_force_n: max_force,
         max_tracking_error_rad: err,
         master_excursion_rad: std::array::from_fn(|j| hi[j] - lo[j]),
     })
@@ -144,7 +168,8 @@ fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Wal
 impl fmt::Display for TeleopReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mrad = |v: [f64; 3]| v.map(|x| format!("{:.1}", 1e3 * x)).join(", ");
-        writeln!(f, "free motion ({:.0} s, hand force on the master's tip):", self.free.duration_s)?;
+        writeln!(f, "free motion ({:.0} s, a hand's spring-damper on the master's tip):", self.free.duration_s)?;
+        writeln!(f, "  peak hand force        {:.3} N", self.free.max_hand_force_n)?;
         writeln!(f, "  master excursion       [{}] mrad", mrad(self.free.master_excursion_rad))?;
         writeln!(f, "  max |θm − θs|          [{}] mrad", mrad(self.free.max_tracking_error_rad))?;
         writeln!(f, "slave pressing a rigid wall ({:.1} s steady press):", self.wall.press_s)?;

@@ -21,16 +21,29 @@ pub struct BenchResult {
 
 /// Runs bilateral control with a hand force wobbling the master for `duration_s`.
 pub fn bilateral_loop(device: &DeviceParams, duration_s: f64) -> anyhow::Result<BenchResult> {
-    let rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, 0)?;
+    let rig = SimRig::new(
+        device.clone(),
+        Pair {
+            master: TASK_POSE_RAD,
+            slave: TASK_POSE_RAD,
+        },
+        0,
+    )?;
     let mut lp = BilateralLoop::new(rig);
     let ticks = (duration_s / control::CONTROL_PERIOD_S).round() as u64;
     let start = std::time::Instant::now();
     for k in 0..ticks {
         let t = k as f64 * control::CONTROL_PERIOD_S;
-        lp.rig.set_hand_force_n([0.0, 0.8 * (std::f64::consts::TAU * 1.2 * t).sin(), 0.0]);
+        lp.rig
+            .set_hand_force_n([0.0, 0.8 * (std::f64::consts::TAU * 1.2 * t).sin(), 0.0]);
         lp.tick()?;
     }
     let wall_s = start.elapsed().as_secs_f64();
     let simulated_s = ticks as f64 * control::CONTROL_PERIOD_S;
-    Ok(BenchResult { simulated_s, wall_s, real_time_factor: simulated_s / wall_s, us_per_tick: wall_s * 1e6 / ticks as f64 })
+    Ok(BenchResult {
+        simulated_s,
+        wall_s,
+        real_time_factor: simulated_s / wall_s,
+        us_per_tick: wall_s * 1e6 / ticks as f64,
+    })
 }

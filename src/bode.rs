@@ -50,12 +50,21 @@ pub fn log_space(min_hz: f64, max_hz: f64, n: usize) -> Vec<f64> {
     if n <= 1 {
         return vec![min_hz];
     }
-    (0..n).map(|i| min_hz * (max_hz / min_hz).powf(i as f64 / (n - 1) as f64)).collect()
+    (0..n)
+        .map(|i| min_hz * (max_hz / min_hz).powf(i as f64 / (n - 1) as f64))
+        .collect()
 }
 
 /// Measures one frequency on a fresh simulated rig.
 fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow::Result<BodePoint> {
-    let rig = SimRig::new(device.clone(), Pair { master: cfg.pose_rad, slave: cfg.pose_rad }, cfg.seed)?;
+    let rig = SimRig::new(
+        device.clone(),
+        Pair {
+            master: cfg.pose_rad,
+            slave: cfg.pose_rad,
+        },
+        cfg.seed,
+    )?;
     let mut lp = SlaveLoop::new(rig)?;
     let dt = control::CONTROL_PERIOD_S;
     let period_s = 1.0 / freq_hz;
@@ -67,7 +76,10 @@ fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow:
     let w = TAU * freq_hz;
     for k in 0..settle_ticks + measure_ticks {
         let t = k as f64 * dt;
-        let mut cmd = JointState { theta_rad: cfg.pose_rad, ..Default::default() };
+        let mut cmd = JointState {
+            theta_rad: cfg.pose_rad,
+            ..Default::default()
+        };
         cmd.theta_rad[cfg.joint] += cfg.amplitude_rad * (w * t).sin();
         cmd.omega_rad_s[cfg.joint] = cfg.amplitude_rad * w * (w * t).cos();
         let res = lp.tick(&cmd)?;
@@ -79,8 +91,15 @@ fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow:
     }
     // Response = a·sin + b·cos = |H|·A·sin(ωt + φ): a = 2s/N, b = 2c/N.
     let n = measure_ticks as f64;
-    let (re, im) = (2.0 * s / n / cfg.amplitude_rad, 2.0 * c / n / cfg.amplitude_rad);
-    Ok(BodePoint { freq_hz, gain_db: 20.0 * re.hypot(im).log10(), phase_deg: im.atan2(re).to_degrees() })
+    let (re, im) = (
+        2.0 * s / n / cfg.amplitude_rad,
+        2.0 * c / n / cfg.amplitude_rad,
+    );
+    Ok(BodePoint {
+        freq_hz,
+        gain_db: 20.0 * re.hypot(im).log10(),
+        phase_deg: im.atan2(re).to_degrees(),
+    })
 }
 
 /// First frequency where the gain falls through −3 dB, interpolated in log-frequency.
@@ -97,9 +116,13 @@ pub fn bandwidth_hz(points: &[BodePoint]) -> Option<f64> {
 /// Runs the experiment in simulation, frequencies in parallel on `jobs` threads.
 pub fn run_sim(cfg: &BodeConfig, device: &DeviceParams, jobs: usize) -> anyhow::Result<BodeResult> {
     let jobs = jobs.max(1);
-    let mut points: Vec<Option<anyhow::Result<BodePoint>>> = (0..cfg.freqs_hz.len()).map(|_| None).collect();
+    let mut points: Vec<Option<anyhow::Result<BodePoint>>> =
+        (0..cfg.freqs_hz.len()).map(|_| None).collect();
     std::thread::scope(|scope| {
-        for (chunk_id, chunk) in points.chunks_mut(cfg.freqs_hz.len().div_ceil(jobs).max(1)).enumerate() {
+        for (chunk_id, chunk) in points
+            .chunks_mut(cfg.freqs_hz.len().div_ceil(jobs).max(1))
+            .enumerate()
+        {
             let start = chunk_id * cfg.freqs_hz.len().div_ceil(jobs).max(1);
             scope.spawn(move || {
                 for (i, slot) in chunk.iter_mut().enumerate() {
@@ -111,7 +134,10 @@ pub fn run_sim(cfg: &BodeConfig, device: &DeviceParams, jobs: usize) -> anyhow::
     let points = points
         .into_iter()
         .zip(&cfg.freqs_hz)
-        .map(|(p, f)| p.unwrap_or_else(|| Err(anyhow::anyhow!("no result"))).with_context(|| format!("at {f} Hz")))
+        .map(|(p, f)| {
+            p.unwrap_or_else(|| Err(anyhow::anyhow!("no result")))
+                .with_context(|| format!("at {f} Hz"))
+        })
         .collect::<anyhow::Result<Vec<_>>>()?;
     Ok(BodeResult {
         bandwidth_hz: bandwidth_hz(&points),
@@ -128,8 +154,18 @@ mod tests {
 
     #[test]
     fn bandwidth_interpolates_the_first_downward_crossing() {
-        let p = |f, g| BodePoint { freq_hz: f, gain_db: g, phase_deg: 0.0 };
-        let pts = [p(1.0, 0.5), p(2.0, -1.0), p(4.0, -5.0), p(8.0, -2.0), p(16.0, -9.0)];
+        let p = |f, g| BodePoint {
+            freq_hz: f,
+            gain_db: g,
+            phase_deg: 0.0,
+        };
+        let pts = [
+            p(1.0, 0.5),
+            p(2.0, -1.0),
+            p(4.0, -5.0),
+            p(8.0, -2.0),
+            p(16.0, -9.0),
+        ];
         let bw = bandwidth_hz(&pts).expect("crossing");
         // −3 dB halfway between −1 and −5 dB: geometric midpoint of 2 and 4 Hz.
         approx::assert_relative_eq!(bw, 8f64.sqrt(), max_relative = 1e-12);

@@ -18,7 +18,11 @@ pub const TASK_POSE_RAD: [f64; 3] = [0.0, 0.2, 0.76];
 pub const STROKE_AMPLITUDE_RAD: f64 = 0.25;
 
 #[derive(Debug, Parser)]
-#[command(name = "simbench", version, about = "Variable-speed contact-rich imitation learning testbed (Sakaino et al.) on a simulated Geomagic Touch pair")]
+#[command(
+    name = "simbench",
+    version,
+    about = "Variable-speed contact-rich imitation learning testbed (Sakaino et al.) on a simulated Geomagic Touch pair"
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -35,6 +39,7 @@ enum Command {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 struct BodeArgs {
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
@@ -72,6 +77,7 @@ struct BodeArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 struct TeleopArgs {
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
@@ -91,6 +97,7 @@ struct TeleopArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 struct BenchArgs {
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
@@ -118,16 +125,26 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 fn bode_config(a: &BodeArgs) -> anyhow::Result<bode::BodeConfig> {
     if !(1..=3).contains(&a.joint) {
-        bail!("--joint {}: no such joint; expected 1 (base yaw), 2 (shoulder) or 3 (elbow)", a.joint);
+        bail!(
+            "--joint {}: no such joint; expected 1 (base yaw), 2 (shoulder) or 3 (elbow)",
+            a.joint
+        );
     }
     if !(a.amplitude_rad > 0.0 && a.amplitude_rad <= 0.8) {
-        bail!("--amplitude-rad {}: expected an amplitude in (0, 0.8] rad", a.amplitude_rad);
+        bail!(
+            "--amplitude-rad {}: expected an amplitude in (0, 0.8] rad",
+            a.amplitude_rad
+        );
     }
     if !(a.f_min_hz > 0.0 && a.f_min_hz.is_finite()) {
         bail!("--f-min-hz {}: expected a positive frequency", a.f_min_hz);
     }
     if !(a.f_max_hz > a.f_min_hz && a.f_max_hz <= 50.0) {
-        bail!("frequency range {}–{} Hz is empty or inverted: expected f-min < f-max ≤ 50 Hz", a.f_min_hz, a.f_max_hz);
+        bail!(
+            "frequency range {}–{} Hz is empty or inverted: expected f-min < f-max ≤ 50 Hz",
+            a.f_min_hz,
+            a.f_max_hz
+        );
     }
     if !(2..=200).contains(&a.points) {
         bail!("--points {}: expected 2 to 200 frequencies", a.points);
@@ -135,7 +152,10 @@ fn bode_config(a: &BodeArgs) -> anyhow::Result<bode::BodeConfig> {
     let pose_rad = match &a.pose_rad {
         None => TASK_POSE_RAD,
         Some(v) => {
-            let p: [f64; 3] = v.as_slice().try_into().context("--pose-rad: expected three angles θ1,θ2,θ3")?;
+            let p: [f64; 3] = v
+                .as_slice()
+                .try_into()
+                .context("--pose-rad: expected three angles θ1,θ2,θ3")?;
             if p.iter().any(|x| !x.is_finite() || x.abs() > 1.5) {
                 bail!("--pose-rad {p:?}: expected three finite angles within ±1.5 rad");
             }
@@ -170,14 +190,24 @@ fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
     let svg = args.out.join("bode.svg");
     plot::bode_plot(&result.points, result.bandwidth_hz, &title, &png, &svg)?;
     let json = serde_json::to_string_pretty(&result)?;
-    std::fs::write(args.out.join("bode.json"), &json).with_context(|| format!("writing {}", args.out.display()))?;
+    std::fs::write(args.out.join("bode.json"), &json)
+        .with_context(|| format!("writing {}", args.out.display()))?;
     if args.json {
         println!("{json}");
     } else {
-        println!("joint {} | amplitude {:.3} rad | pose {:?} rad", result.joint, result.amplitude_rad, result.pose_rad);
-        println!("{:>10} {:>10} {:>10}", "freq [Hz]", "gain [dB]", "phase [°]");
+        println!(
+            "joint {} | amplitude {:.3} rad | pose {:?} rad",
+            result.joint, result.amplitude_rad, result.pose_rad
+        );
+        println!(
+            "{:>10} {:>10} {:>10}",
+            "freq [Hz]", "gain [dB]", "phase [°]"
+        );
         for p in &result.points {
-            println!("{:>10.3} {:>10.2} {:>10.1}", p.freq_hz, p.gain_db, p.phase_deg);
+            println!(
+                "{:>10.3} {:>10.2} {:>10.1}",
+                p.freq_hz, p.gain_db, p.phase_deg
+            );
         }
         match result.bandwidth_hz {
             Some(bw) => println!("bandwidth (−3 dB): {bw:.2} Hz"),
@@ -190,17 +220,26 @@ fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
 
 fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
     if !(args.hand_amplitude_m > 0.0 && args.hand_amplitude_m <= 0.08) {
-        bail!("--hand-amplitude-m {}: expected (0, 0.08] m (the Touch's workspace is 0.16 m wide)", args.hand_amplitude_m);
+        bail!(
+            "--hand-amplitude-m {}: expected (0, 0.08] m (the Touch's workspace is 0.16 m wide)",
+            args.hand_amplitude_m
+        );
     }
     if !(args.press_force_n > 0.0 && args.press_force_n <= 3.3) {
-        bail!("--press-force-n {}: expected a force in (0, 3.3] N (the Touch's peak force)", args.press_force_n);
+        bail!(
+            "--press-force-n {}: expected a force in (0, 3.3] N (the Touch's peak force)",
+            args.press_force_n
+        );
     }
     let device = sim::DeviceParams::load(&args.device)?;
-    let report = teleop::run(&device, &teleop::TeleopConfig {
-        hand_amplitude_m: args.hand_amplitude_m,
-        press_force_n: args.press_force_n,
-        seed: args.seed,
-    })?;
+    let report = teleop::run(
+        &device,
+        &teleop::TeleopConfig {
+            hand_amplitude_m: args.hand_amplitude_m,
+            press_force_n: args.press_force_n,
+            seed: args.seed,
+        },
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -228,9 +267,11 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
 
 /// Creates `dir` (and parents), failing with a clear message if it cannot be written.
 fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let probe = dir.join(".simbench-write-test");
-    std::fs::write(&probe, b"").with_context(|| format!("output directory {} is not writable", dir.display()))?;
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("output directory {} is not writable", dir.display()))?;
     std::fs::remove_file(&probe).ok();
     Ok(())
 }

@@ -19,11 +19,21 @@ impl<R: Rig> SlaveLoop<R> {
     pub fn new(mut rig: R) -> Result<Self, R::Error> {
         let params = ControllerParams::paper(rig.torque_limit_nm());
         let angles = rig.read_angles()?;
-        let mut controllers = Pair { master: ArmController::new(params), slave: ArmController::new(params) };
+        let mut controllers = Pair {
+            master: ArmController::new(params),
+            slave: ArmController::new(params),
+        };
         controllers.master.sense(angles.master);
         controllers.slave.sense(angles.slave);
-        let master_hold = JointState { theta_rad: angles.master, ..Default::default() };
-        Ok(Self { rig, controllers, master_hold })
+        let master_hold = JointState {
+            theta_rad: angles.master,
+            ..Default::default()
+        };
+        Ok(Self {
+            rig,
+            controllers,
+            master_hold,
+        })
     }
 
     /// One tick: senses both arms, commands the slave with `slave_command` (eq. (1)),
@@ -35,8 +45,14 @@ impl<R: Rig> SlaveLoop<R> {
             slave: self.controllers.slave.sense(angles.slave),
         };
         let torque = Pair {
-            master: self.controllers.master.control(&response.master, &self.master_hold),
-            slave: self.controllers.slave.control(&response.slave, slave_command),
+            master: self
+                .controllers
+                .master
+                .control(&response.master, &self.master_hold),
+            slave: self
+                .controllers
+                .slave
+                .control(&response.slave, slave_command),
         };
         self.rig.apply_torques(&torque)?;
         Ok(response)
@@ -57,6 +73,7 @@ pub struct BilateralTick {
     /// Responses `{θ, θ̇, τ_res}` of both arms.
     pub response: Pair<JointState>,
     /// Torques sent to the motors [N·m].
+    #[allow(dead_code, reason = "logged by the demonstration recorder")]
     pub torque_nm: Pair<[f64; 3]>,
 }
 
@@ -64,7 +81,10 @@ impl<R: Rig> BilateralLoop<R> {
     /// Starts bilateral control on `rig` with the paper's controller.
     pub fn new(rig: R) -> Self {
         let params = ControllerParams::paper(rig.torque_limit_nm());
-        Self { rig, controller: control::Bilateral::new(params) }
+        Self {
+            rig,
+            controller: control::Bilateral::new(params),
+        }
     }
 
     /// One 1 ms tick of eq. (3).
@@ -72,6 +92,9 @@ impl<R: Rig> BilateralLoop<R> {
         let angles = self.rig.read_angles()?;
         let (response, torque_nm) = self.controller.tick(&angles);
         self.rig.apply_torques(&torque_nm)?;
-        Ok(BilateralTick { response, torque_nm })
+        Ok(BilateralTick {
+            response,
+            torque_nm,
+        })
     }
 }

@@ -71,7 +71,10 @@ pub struct TeleopReport {
 
 /// Runs both phases.
 pub fn run(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<TeleopReport> {
-    Ok(TeleopReport { free: free_motion(device, cfg)?, wall: wall_contact(device, cfg)? })
+    Ok(TeleopReport {
+        free: free_motion(device, cfg)?,
+        wall: wall_contact(device, cfg)?,
+    })
 }
 
 fn ramp(t: f64, rise_s: f64) -> f64 {
@@ -79,7 +82,14 @@ fn ramp(t: f64, rise_s: f64) -> f64 {
 }
 
 fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<FreeMotion> {
-    let rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, cfg.seed)?;
+    let rig = SimRig::new(
+        device.clone(),
+        Pair {
+            master: TASK_POSE_RAD,
+            slave: TASK_POSE_RAD,
+        },
+        cfg.seed,
+    )?;
     let mut lp = BilateralLoop::new(rig);
     let start = lp.rig.arms().master.tool_position_world_m(lp.rig.world());
     let duration_s = 6.0;
@@ -90,7 +100,11 @@ fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Free
     for k in 0..(duration_s / dt) as usize {
         let t = k as f64 * dt;
         let a = cfg.hand_amplitude_m * ramp(t, 0.5);
-        let target = [start[0] + 0.4 * a * (TAU * 0.7 * t).sin(), start[1] + a * (TAU * 1.1 * t).sin(), start[2]];
+        let target = [
+            start[0] + 0.4 * a * (TAU * 0.7 * t).sin(),
+            start[1] + a * (TAU * 1.1 * t).sin(),
+            start[2],
+        ];
         let arm = &lp.rig.arms().master;
         let tip = arm.tool_position_world_m(lp.rig.world());
         let th = lp.rig.true_angles_rad().master;
@@ -121,10 +135,20 @@ fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Free
 }
 
 fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<WallContact> {
-    let mut rig = SimRig::new(device.clone(), Pair { master: TASK_POSE_RAD, slave: TASK_POSE_RAD }, cfg.seed)?;
+    let mut rig = SimRig::new(
+        device.clone(),
+        Pair {
+            master: TASK_POSE_RAD,
+            slave: TASK_POSE_RAD,
+        },
+        cfg.seed,
+    )?;
     // A wall 1 cm ahead of the slave's tool, facing it (the tool reaches along +x at θ1 = 0).
     let tool = rig.arms().slave.tool_position_world_m(rig.world());
-    rig.add_wall(Wall { point_m: [tool[0] + 0.015, tool[1], tool[2]], normal: [-1.0, 0.0, 0.0] });
+    rig.add_wall(Wall {
+        point_m: [tool[0] + 0.015, tool[1], tool[2]],
+        normal: [-1.0, 0.0, 0.0],
+    });
     let mut lp = BilateralLoop::new(rig);
     let dt = control::CONTROL_PERIOD_S;
     let (push_s, settle_s, press_s) = (1.0, 1.5, 2.0);
@@ -136,13 +160,18 @@ fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Wal
     let total = ((push_s + settle_s + press_s) / dt) as usize;
     for k in 0..total {
         let t = k as f64 * dt;
-        lp.rig.set_hand_force_n([cfg.press_force_n * ramp(t, push_s), 0.0, 0.0]);
+        lp.rig
+            .set_hand_force_n([cfg.press_force_n * ramp(t, push_s), 0.0, 0.0]);
         let tick = lp.tick()?;
         if t >= push_s + settle_s {
             let f = lp.rig.tool_contact_force_n();
             let th = lp.rig.true_angles_rad().slave;
-            let tau_c = kinematics::joint_torque_from_tool_force(&lp.rig.arms().slave.geometry, &th, &f);
-            let (m, s) = (tick.response.master.torque_nm, tick.response.slave.torque_nm);
+            let tau_c =
+                kinematics::joint_torque_from_tool_force(&lp.rig.arms().slave.geometry, &th, &f);
+            let (m, s) = (
+                tick.response.master.torque_nm,
+                tick.response.slave.torque_nm,
+            );
             for j in 0..3 {
                 contact_torque[j] = contact_torque[j].max(tau_c[j].abs());
                 action_reaction[j] = action_reaction[j].max((m[j] + s[j]).abs());
@@ -153,8 +182,13 @@ fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Wal
             n += 1;
         }
     }
-    let carried: Vec<usize> = (0..3).filter(|&j| contact_torque[j] > 0.2 * contact_torque.iter().fold(0.0f64, |a, b| a.max(*b))).collect();
-    let ratio = carried.iter().map(|&j| action_reaction[j] / contact_torque[j]).fold(0.0, f64::max);
+    let carried: Vec<usize> = (0..3)
+        .filter(|&j| contact_torque[j] > 0.2 * contact_torque.iter().fold(0.0f64, |a, b| a.max(*b)))
+        .collect();
+    let ratio = carried
+        .iter()
+        .map(|&j| action_reaction[j] / contact_torque[j])
+        .fold(0.0, f64::max);
     Ok(WallContact {
         press_s,
         mean_contact_force_n: force_sum / n.max(1) as f64,
@@ -168,15 +202,55 @@ fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Wal
 impl fmt::Display for TeleopReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mrad = |v: [f64; 3]| v.map(|x| format!("{:.1}", 1e3 * x)).join(", ");
-        writeln!(f, "free motion ({:.0} s, a hand's spring-damper on the master's tip):", self.free.duration_s)?;
-        writeln!(f, "  peak hand force        {:.3} N", self.free.max_hand_force_n)?;
-        writeln!(f, "  master excursion       [{}] mrad", mrad(self.free.master_excursion_rad))?;
-        writeln!(f, "  max |θm − θs|          [{}] mrad", mrad(self.free.max_tracking_error_rad))?;
-        writeln!(f, "slave pressing a rigid wall ({:.1} s steady press):", self.wall.press_s)?;
-        writeln!(f, "  mean contact force     {:.3} N", self.wall.mean_contact_force_n)?;
-        writeln!(f, "  max |τ_contact|        [{}] mN·m", mrad(self.wall.max_contact_torque_nm))?;
-        writeln!(f, "  max |τm + τs|          [{}] mN·m", mrad(self.wall.max_action_reaction_nm))?;
-        writeln!(f, "  max |τs − τ_contact|   [{}] mN·m", mrad(self.wall.max_rfob_error_nm))?;
-        writeln!(f, "  action–reaction error  {:.1} % of the contact torque", 100.0 * self.wall.action_reaction_ratio)
+        writeln!(
+            f,
+            "free motion ({:.0} s, a hand's spring-damper on the master's tip):",
+            self.free.duration_s
+        )?;
+        writeln!(
+            f,
+            "  peak hand force        {:.3} N",
+            self.free.max_hand_force_n
+        )?;
+        writeln!(
+            f,
+            "  master excursion       [{}] mrad",
+            mrad(self.free.master_excursion_rad)
+        )?;
+        writeln!(
+            f,
+            "  max |θm − θs|          [{}] mrad",
+            mrad(self.free.max_tracking_error_rad)
+        )?;
+        writeln!(
+            f,
+            "slave pressing a rigid wall ({:.1} s steady press):",
+            self.wall.press_s
+        )?;
+        writeln!(
+            f,
+            "  mean contact force     {:.3} N",
+            self.wall.mean_contact_force_n
+        )?;
+        writeln!(
+            f,
+            "  max |τ_contact|        [{}] mN·m",
+            mrad(self.wall.max_contact_torque_nm)
+        )?;
+        writeln!(
+            f,
+            "  max |τm + τs|          [{}] mN·m",
+            mrad(self.wall.max_action_reaction_nm)
+        )?;
+        writeln!(
+            f,
+            "  max |τs − τ_contact|   [{}] mN·m",
+            mrad(self.wall.max_rfob_error_nm)
+        )?;
+        writeln!(
+            f,
+            "  action–reaction error  {:.1} % of the contact torque",
+            100.0 * self.wall.action_reaction_ratio
+        )
     }
 }

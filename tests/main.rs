@@ -1,1 +1,6 @@
+//! End-to-end tests of the `simbench` binary (one integration-test binary, by design).
 
+mod bad_input;
+mod bode;
+mod teleop;
+mod util;

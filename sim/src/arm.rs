@@ -105,7 +105,7 @@ impl TouchArm {
         let Some(mb) = world.multibody_joints.get_multibody_mut(first.multibody) else {
             return;
         };
-        let mut disp = vec![0.0 as Real; mb.ndofs()];
+        let mut disp = vec![Real::default(); mb.ndofs()];
         for (j, id) in ids.iter().enumerate() {
             if let Some(link) = mb.link(id.id) {
                 disp[link.assembly_id()] = (target[j] - q[j]) as Real;

@@ -18,6 +18,8 @@ pub struct DeviceParams {
     pub encoder: EncoderParams,
     /// Placement of the arms.
     pub layout: LayoutParams,
+    /// Rapier's solver settings.
+    pub physics: PhysicsParams,
     /// Directory the file was read from (to resolve `urdf`).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -53,6 +55,14 @@ pub struct FrictionParams {
 pub struct EncoderParams {
     /// Counts per joint revolution [-]; 0 disables quantisation.
     pub counts_per_rev: u32,
+}
+
+/// Settings of the Rapier solver (the simulation, not the device).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsParams {
+    /// Solver iterations (Rapier substeps) per 1 ms tick [-].
+    pub solver_iterations: usize,
 }
 
 /// Where the arms stand.
@@ -152,6 +162,13 @@ impl DeviceParams {
                 name: "encoder.counts_per_rev",
                 value: self.encoder.counts_per_rev.to_string(),
                 expected: "0 (off) ..= 10 000 000",
+            });
+        }
+        if !(1..=50).contains(&self.physics.solver_iterations) {
+            return Err(SimError::OutOfRange {
+                name: "physics.solver_iterations",
+                value: self.physics.solver_iterations.to_string(),
+                expected: "1..=50",
             });
         }
         let l = &self.layout;

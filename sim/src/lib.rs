@@ -18,7 +18,9 @@ pub mod kinematics;
 mod rig;
 
 pub use arm::TouchArm;
-pub use device::{DeviceParams, EncoderParams, FrictionParams, LayoutParams, MotorParams};
+pub use device::{
+    DeviceParams, EncoderParams, FrictionParams, LayoutParams, MotorParams, PhysicsParams,
+};
 pub use error::SimError;
 pub use rig::{SimRig, Wall};
 

@@ -81,6 +81,7 @@ impl SimRig {
         world.integration_parameters.dt = control::CONTROL_PERIOD_S as Real;
         // Haptic scale: lengths of centimetres, so contact tolerances scale with 1 cm.
         world.integration_parameters.length_unit = 0.01;
+        world.integration_parameters.num_solver_iterations = device.physics.solver_iterations;
 
         let mut build = |base_m: [f64; 3]| -> Result<TouchArm, SimError> {
             let options = UrdfLoaderOptions {
@@ -226,7 +227,7 @@ impl SimRig {
             wall.point_m[2] as Real,
         );
         // A thick box whose face through `p` is normal to `n`.
-        let half = 0.05 as Real;
+        let half: Real = 0.05;
         let rot = Rotation::from_rotation_arc(Vector::Z, n);
         let body = self
             .world

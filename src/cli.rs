@@ -60,7 +60,7 @@ struct BodeArgs {
     #[arg(long, default_value_t = 25)]
     points: usize,
     /// Slave pose θ1,θ2,θ3 [rad] around which the joint oscillates. Default: the erasing pose.
-    #[arg(long, value_delimiter = ',', num_args = 3)]
+    #[arg(long, value_delimiter = ',', num_args = 1)]
     pose_rad: Option<Vec<f64>>,
     /// Seed of the simulation.
     #[arg(long, default_value_t = 0)]
@@ -152,10 +152,12 @@ fn bode_config(a: &BodeArgs) -> anyhow::Result<bode::BodeConfig> {
     let pose_rad = match &a.pose_rad {
         None => TASK_POSE_RAD,
         Some(v) => {
-            let p: [f64; 3] = v
-                .as_slice()
-                .try_into()
-                .context("--pose-rad: expected three angles θ1,θ2,θ3")?;
+            let Ok(p) = <[f64; 3]>::try_from(v.as_slice()) else {
+                bail!(
+                    "--pose-rad: {} angle(s) given, expected three, θ1,θ2,θ3 [rad]",
+                    v.len()
+                );
+            };
             if p.iter().any(|x| !x.is_finite() || x.abs() > 1.5) {
                 bail!("--pose-rad {p:?}: expected three finite angles within ±1.5 rad");
             }
@@ -193,29 +195,24 @@ fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
     std::fs::write(args.out.join("bode.json"), &json)
         .with_context(|| format!("writing {}", args.out.display()))?;
     if args.json {
-        println!("{json}");
-    } else {
-        println!(
-            "joint {} | amplitude {:.3} rad | pose {:?} rad",
-            result.joint, result.amplitude_rad, result.pose_rad
-        );
-        println!(
-            "{:>10} {:>10} {:>10}",
-            "freq [Hz]", "gain [dB]", "phase [°]"
-        );
-        for p in &result.points {
-            println!(
-                "{:>10.3} {:>10.2} {:>10.1}",
-                p.freq_hz, p.gain_db, p.phase_deg
-            );
-        }
-        match result.bandwidth_hz {
-            Some(bw) => println!("bandwidth (−3 dB): {bw:.2} Hz"),
-            None => println!("bandwidth: the gain does not fall below −3 dB in this range"),
-        }
-        println!("plot: {} and {}", png.display(), svg.display());
+        return emit(&format!("{json}\n"));
     }
-    Ok(())
+    let mut text = format!(
+        "joint {} | amplitude {:.3} rad | pose {:?} rad\n{:>10} {:>10} {:>10}\n",
+        result.joint, result.amplitude_rad, result.pose_rad, "freq [Hz]", "gain [dB]", "phase [°]"
+    );
+    for p in &result.points {
+        text += &format!(
+            "{:>10.3} {:>10.2} {:>10.1}\n",
+            p.freq_hz, p.gain_db, p.phase_deg
+        );
+    }
+    text += &match result.bandwidth_hz {
+        Some(bw) => format!("bandwidth (−3 dB): {bw:.2} Hz\n"),
+        None => "bandwidth: the gain does not fall below −3 dB in this range\n".to_owned(),
+    };
+    text += &format!("plot: {} and {}\n", png.display(), svg.display());
+    emit(&text)
 }
 
 fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
@@ -241,11 +238,10 @@ fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
         },
     )?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        emit(&format!("{}\n", serde_json::to_string_pretty(&report)?))
     } else {
-        print!("{report}");
+        emit(&report.to_string())
     }
-    Ok(())
 }
 
 fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
@@ -255,14 +251,23 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
     let device = sim::DeviceParams::load(&args.device)?;
     let r = bench::bilateral_loop(&device, args.duration_s)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        emit(&format!("{}\n", serde_json::to_string_pretty(&r)?))
     } else {
-        println!(
-            "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)",
+        emit(&format!(
+            "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)\n",
             r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
-        );
+        ))
     }
-    Ok(())
+}
+
+/// Writes `text` to stdout; a closed pipe (`simbench … | head`) is not an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other.context("writing to stdout"),
+    }
 }
 
 /// Creates `dir` (and parents), failing with a clear message if it cannot be written.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, plot, teleop};
+use crate::{bench, bode, plot, task, teleop};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -36,6 +36,45 @@ enum Command {
     Teleop(TeleopArgs),
     /// Speed of the two-arm bilateral loop: simulated seconds per wall-clock second.
     Bench(BenchArgs),
+    /// One erasing trial: the slave erases a pencil line on paper at a given height.
+    Erase(TaskArgs),
+    /// One slicing trial: the slave pushes a cucumber across a slicer's blade.
+    Slice(TaskArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct TaskArgs {
+    /// Scenario file. Default: scenarios/erase.toml or scenarios/slice.toml.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Height of the paper (erase) or slicer surface (slice) above the desk [cm]; overrides the scenario.
+    #[arg(long, visible_alias = "height-cm")]
+    height: Option<f64>,
+    /// Frequency command [Hz]; overrides the scenario.
+    #[arg(long, visible_alias = "freq-hz")]
+    freq: Option<f64>,
+    /// Trial length [s]; overrides the scenario.
+    #[arg(long)]
+    duration_s: Option<f64>,
+    /// What replaces the master: `scripted` (a blind sine stroke with a constant press).
+    #[arg(long, default_value = "scripted")]
+    policy: String,
+    /// Amplitude of the scripted stroke's joint 1 [rad].
+    #[arg(long, default_value_t = STROKE_AMPLITUDE_RAD)]
+    script_amplitude_rad: f64,
+    /// Downward force the scripted stroke commands [N].
+    #[arg(long, default_value_t = 0.5)]
+    script_press_n: f64,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Device file.
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -120,6 +159,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bode(args) => run_bode(args),
         Command::Teleop(args) => run_teleop(args),
         Command::Bench(args) => run_bench(args),
+        Command::Erase(args) => run_task("erase", args),
+        Command::Slice(args) => run_task("slice", args),
     }
 }
 
@@ -257,6 +298,68 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
             "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)\n",
             r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
         ))
+    }
+}
+
+fn run_task(task: &str, args: TaskArgs) -> anyhow::Result<()> {
+    let path = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| task::scenarios_dir().join(format!("{task}.toml")));
+    let mut scenario = sim::Scenario::load(&path)?;
+    if scenario.task() != task {
+        bail!(
+            "{} is a `{}` scenario; `simbench {task}` needs task = \"{task}\"",
+            path.display(),
+            scenario.task()
+        );
+    }
+    if let Some(h) = args.height {
+        let (lo, hi) = sim::PAPER_HEIGHT_RANGE_M;
+        if !(h >= 100.0 * lo && h <= 100.0 * hi) {
+            bail!("--height {h}: expected a height of {:.0}–{:.0} cm above the desk (the arm's reach)", 100.0 * lo, 100.0 * hi);
+        }
+        match &mut scenario {
+            sim::Scenario::Erase { erase, .. } => erase.paper_height_m = h / 100.0,
+            sim::Scenario::Slice { slice, .. } => slice.surface_height_m = h / 100.0,
+        }
+    }
+    if let Some(f) = args.freq {
+        if !(f > 0.0 && f <= sim::MAX_FREQ_HZ) {
+            bail!(
+                "--freq {f}: expected a frequency command in (0, {}] Hz",
+                sim::MAX_FREQ_HZ
+            );
+        }
+        scenario.set_freq_hz(f);
+    }
+    if let Some(d) = args.duration_s {
+        if !(d > 0.0 && d <= 600.0) {
+            bail!("--duration-s {d}: expected (0, 600] s");
+        }
+        scenario.set_duration_s(d);
+    }
+    scenario.validate()?;
+    let policy: task::PolicyChoice = args.policy.parse()?;
+    if !(args.script_amplitude_rad > 0.0 && args.script_amplitude_rad <= 0.6) {
+        bail!(
+            "--script-amplitude-rad {}: expected (0, 0.6] rad",
+            args.script_amplitude_rad
+        );
+    }
+    if !(args.script_press_n >= 0.0 && args.script_press_n <= 3.3) {
+        bail!("--script-press-n {}: expected 0–3.3 N", args.script_press_n);
+    }
+    let device = sim::DeviceParams::load(&args.device)?;
+    let script = task::ScriptParams {
+        amplitude_rad: args.script_amplitude_rad,
+        press_force_n: args.script_press_n,
+    };
+    let report = task::run(&scenario, &device, policy, script, args.seed)?;
+    if args.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&report)?))
+    } else {
+        emit(&report.to_string())
     }
 }
 

@@ -10,7 +10,9 @@ mod bode;
 mod cli;
 mod plot;
 mod rigloop;
+mod task;
 mod teleop;
+mod trial;
 
 fn main() -> ExitCode {
     let args = match cli::Cli::try_parse() {

@@ -65,3 +65,78 @@ mod tests {
         assert_eq!(slave_command(&pred).torque_nm, [-1.5; 3]);
     }
 }
+
+/// A scripted stroke, the test harness of the environments (not a learned skill): joint
+/// 1 swings sinusoidally about a fixed pose while a constant torque command presses
+/// the tool down. It knows nothing of the environment, so the same script meets
+/// different heights with different forces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScriptedStroke {
+    /// Pose the stroke swings about [rad].
+    pub center_rad: [f64; 3],
+    /// Amplitude of joint 1 [rad].
+    pub amplitude_rad: f64,
+    /// Stroke frequency [Hz].
+    pub freq_hz: f64,
+    /// Torque the slave should exert on the environment [N·m] (its force command).
+    pub press_torque_nm: [f64; 3],
+    /// Time over which the script moves from where the slave starts to `center_rad`,
+    /// and the amplitude and the press ramp up from zero [s].
+    pub ramp_s: f64,
+    time_s: f64,
+    start_rad: Option<[f64; 3]>,
+}
+
+impl ScriptedStroke {
+    /// A stroke starting at time zero.
+    pub fn new(
+        center_rad: [f64; 3],
+        amplitude_rad: f64,
+        freq_hz: f64,
+        press_torque_nm: [f64; 3],
+        ramp_s: f64,
+    ) -> Self {
+        Self {
+            center_rad,
+            amplitude_rad,
+            freq_hz,
+            press_torque_nm,
+            ramp_s,
+            time_s: 0.0,
+            start_rad: None,
+        }
+    }
+}
+
+impl Policy for ScriptedStroke {
+    fn step(&mut self, obs: &Observation) -> JointState {
+        let start = *self.start_rad.get_or_insert(obs.slave.theta_rad);
+        // the prediction is for the next step, 20 ms ahead
+        self.time_s += control::POLICY_PERIOD_S;
+        let t = self.time_s;
+        let w = std::f64::consts::TAU * self.freq_hz;
+        let ramp = if self.ramp_s > 0.0 {
+            (t / self.ramp_s).min(1.0)
+        } else {
+            1.0
+        };
+        // smoothstep from the start pose to the centre
+        let blend = ramp * ramp * (3.0 - 2.0 * ramp);
+        let mut theta: [f64; 3] =
+            std::array::from_fn(|j| start[j] + blend * (self.center_rad[j] - start[j]));
+        let mut omega = [0.0; 3];
+        theta[0] += ramp * self.amplitude_rad * (w * t).sin();
+        omega[0] = ramp * self.amplitude_rad * w * (w * t).cos();
+        // the master's reaction is the negative of what the slave should exert
+        JointState {
+            theta_rad: theta,
+            omega_rad_s: omega,
+            torque_nm: self.press_torque_nm.map(|x| -ramp * x),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.time_s = 0.0;
+        self.start_rad = None;
+    }
+}

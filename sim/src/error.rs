@@ -29,6 +29,17 @@ pub enum SimError {
         /// The accepted range.
         expected: &'static str,
     },
+    /// A scenario file is malformed, misses a field or holds a value out of range.
+    #[error("bad scenario {path}: {message}")]
+    Scenario {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The environment cannot be laid out for this arm.
+    #[error("{0}")]
+    Environment(String),
     /// The URDF is malformed or is not a three-joint Touch.
     #[error("bad URDF {path}: {message}")]
     Urdf {

@@ -13,16 +13,27 @@
 
 mod arm;
 mod device;
+pub mod environment;
+mod eraser;
 mod error;
 pub mod kinematics;
 mod rig;
+mod scenario;
+mod slicer;
+pub mod tasks;
 
 pub use arm::TouchArm;
 pub use device::{
     DeviceParams, EncoderParams, FrictionParams, LayoutParams, MotorParams, PhysicsParams,
 };
+pub use environment::{Environment, PenaltyContact, StribeckFriction, ToolState};
+pub use eraser::{
+    ArmReach, EraseMetrics, EraseParams, Eraser, LineParams, WearParams, WorkingAreaParams,
+};
 pub use error::SimError;
 pub use rig::{SimRig, Wall};
+pub use scenario::{Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
+pub use slicer::{SliceMetrics, SliceParams, SliceSuccessParams, Slicer};
 
 /// Directory of the shipped assets (`assets/` at the workspace root).
 pub fn assets_dir() -> std::path::PathBuf {

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use crate::{kinematics::Geometry, DeviceParams, SimError, TouchArm};
+use crate::{kinematics::Geometry, DeviceParams, Environment, SimError, ToolState, TouchArm};
 
 /// A rigid, frictionless wall for the slave's tool: the half-space `n·p ≥ d` is solid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,7 +28,9 @@ const TOOL_RADIUS_M: f64 = 0.005;
 /// adds joint friction, and steps the physics by 1 ms. The only randomness, the
 /// encoders' sub-count phase at power-on, is drawn from the seed: the same seed gives
 /// the same run, bit for bit.
-pub struct SimRig {
+pub struct SimRig<E = ()> {
+    env: E,
+    env_force_n: [f64; 3],
     world: PhysicsWorld,
     arms: Pair<TouchArm>,
     device: DeviceParams,
@@ -40,7 +42,7 @@ pub struct SimRig {
     tick: u64,
 }
 
-impl std::fmt::Debug for SimRig {
+impl<E> std::fmt::Debug for SimRig<E> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SimRig")
             .field("arms", &self.arms)
@@ -141,6 +143,8 @@ impl SimRig {
         let delay = device.motor.actuation_delay_ticks;
         let line = || VecDeque::from(vec![[0.0; NUM_JOINTS]; delay]);
         Ok(Self {
+            env: (),
+            env_force_n: [0.0; 3],
             world,
             arms,
             delay_line: Pair {
@@ -159,6 +163,59 @@ impl SimRig {
     /// The shipped device at the given pose.
     pub fn shipped(theta_rad: Pair<[f64; 3]>, seed: u64) -> Result<Self, SimError> {
         Self::new(DeviceParams::shipped()?, theta_rad, seed)
+    }
+
+    /// Puts the slave's tool in a contact environment: `tool_m` is the distance from
+    /// the elbow to the tool point (eraser face, cucumber end) [m].
+    pub fn with_environment<E: Environment>(self, env: E, tool_m: f64) -> SimRig<E> {
+        let mut arms = self.arms;
+        arms.slave.geometry.tool_m = tool_m;
+        SimRig {
+            env,
+            env_force_n: [0.0; 3],
+            world: self.world,
+            arms,
+            device: self.device,
+            delay_line: self.delay_line,
+            encoder_phase_rad: self.encoder_phase_rad,
+            hand_force_n: self.hand_force_n,
+            applied_torque_nm: self.applied_torque_nm,
+            tool_collider: self.tool_collider,
+            tick: self.tick,
+        }
+    }
+}
+
+impl<E: Environment> SimRig<E> {
+    /// The contact environment.
+    pub fn env(&self) -> &E {
+        &self.env
+    }
+
+    /// The contact environment, mutably.
+    pub fn env_mut(&mut self) -> &mut E {
+        &mut self.env
+    }
+
+    /// Force [N] the environment exerted on the slave's tool during the last tick
+    /// (slave base frame).
+    pub fn env_force_n(&self) -> [f64; 3] {
+        self.env_force_n
+    }
+
+    /// The slave's tool point in its base frame (the environments' coordinates).
+    pub fn slave_tool(&self) -> ToolState {
+        let arm = &self.arms.slave;
+        let p = arm.tool_position_world_m(&self.world);
+        let v = self.world.bodies.get(arm.forearm).map_or([0.0; 3], |rb| {
+            let v = rb.velocity_at_point(Vector::new(p[0] as Real, p[1] as Real, p[2] as Real));
+            [v.x, v.y, v.z].map(f64::from)
+        });
+        ToolState {
+            position_m: std::array::from_fn(|i| p[i] - arm.base_m[i]),
+            velocity_m_s: v,
+            yaw_rad: arm.angles_rad(&self.world)[0],
+        }
     }
 
     /// The device this rig simulates.
@@ -296,7 +353,7 @@ impl SimRig {
     }
 }
 
-impl Rig for SimRig {
+impl<E: Environment> Rig for SimRig<E> {
     type Error = Infallible;
 
     fn read_angles(&mut self) -> Result<Pair<[f64; 3]>, Infallible> {
@@ -336,6 +393,20 @@ impl Rig for SimRig {
                 &mut self.world,
                 &std::array::from_fn(|j| motor[j] + friction[j]),
             );
+        }
+        let tool = self.slave_tool();
+        self.env_force_n = self.env.tool_force_n(&tool, control::CONTROL_PERIOD_S);
+        if self.env_force_n != [0.0; 3] {
+            let base = self.arms.slave.base_m;
+            let point = Vector::new(
+                (tool.position_m[0] + base[0]) as Real,
+                (tool.position_m[1] + base[1]) as Real,
+                (tool.position_m[2] + base[2]) as Real,
+            );
+            let f = self.env_force_n.map(|x| x as Real);
+            if let Some(rb) = self.world.bodies.get_mut(self.arms.slave.forearm) {
+                rb.add_force_at_point(Vector::new(f[0], f[1], f[2]), point, true);
+            }
         }
         if self.hand_force_n != [0.0; 3] {
             let tool = self.arms.master.tool_position_world_m(&self.world);
@@ -430,7 +501,7 @@ fn touch_geometry(robot: &urdf_rs::Robot) -> Result<Geometry, String> {
 }
 
 #[cfg(test)]
-impl SimRig {
+impl<E> SimRig<E> {
     /// Pushes a torque into both arms' delay lines, so a test sees it act at once.
     pub(crate) fn delay_line_prefill(&mut self, slave_torque_nm: [f64; 3]) {
         self.delay_line.slave.pop_front();

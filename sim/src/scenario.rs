@@ -1,0 +1,318 @@
+//! Scenario files (`scenarios/*.toml`): every environment and metric parameter of a
+//! task, with units in the keys, validated on load.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    environment::{PenaltyContact, StribeckFriction},
+    EraseParams, SimError, SliceParams,
+};
+
+/// A task and its environment.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "task", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Scenario {
+    /// Erase a pencil line (paper §III-A, IV-C).
+    Erase {
+        /// Trial length [s].
+        duration_s: f64,
+        /// Frequency command [Hz].
+        freq_hz: f64,
+        /// The environment.
+        erase: EraseParams,
+    },
+    /// Slice a cucumber (paper §IV-E).
+    Slice {
+        /// Trial length [s].
+        duration_s: f64,
+        /// Frequency command [Hz].
+        freq_hz: f64,
+        /// The environment.
+        slice: SliceParams,
+    },
+}
+
+/// Heights of the paper surface the arm reaches with the eraser [m] (documented range:
+/// the paper's 3.5–7.6 cm with margin on both sides).
+pub const PAPER_HEIGHT_RANGE_M: (f64, f64) = (0.02, 0.09);
+
+/// Highest frequency command accepted [Hz]: a little above the paper's 2.69 Hz
+/// extrapolation command, beyond which the arm cannot follow at any amplitude of use.
+pub const MAX_FREQ_HZ: f64 = 3.0;
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let scenario: Self = toml::from_str(&text).map_err(|e| SimError::Scenario {
+            path: path.to_owned(),
+            message: e.message().replace('\n', " "),
+        })?;
+        scenario.validate().map_err(|e| match e {
+            SimError::OutOfRange {
+                name,
+                value,
+                expected,
+            } => SimError::Scenario {
+                path: path.to_owned(),
+                message: format!("`{name}` = {value} is out of range: expected {expected}"),
+            },
+            other => other,
+        })?;
+        Ok(scenario)
+    }
+
+    /// The task's name.
+    pub fn task(&self) -> &'static str {
+        match self {
+            Self::Erase { .. } => "erase",
+            Self::Slice { .. } => "slice",
+        }
+    }
+
+    /// Trial length [s].
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Self::Erase { duration_s, .. } | Self::Slice { duration_s, .. } => *duration_s,
+        }
+    }
+
+    /// Frequency command [Hz].
+    pub fn freq_hz(&self) -> f64 {
+        match self {
+            Self::Erase { freq_hz, .. } | Self::Slice { freq_hz, .. } => *freq_hz,
+        }
+    }
+
+    /// Overrides the trial length [s].
+    pub fn set_duration_s(&mut self, value: f64) {
+        match self {
+            Self::Erase { duration_s, .. } | Self::Slice { duration_s, .. } => *duration_s = value,
+        }
+    }
+
+    /// Overrides the frequency command [Hz].
+    pub fn set_freq_hz(&mut self, value: f64) {
+        match self {
+            Self::Erase { freq_hz, .. } | Self::Slice { freq_hz, .. } => *freq_hz = value,
+        }
+    }
+
+    /// Checks every value; names the first one out of range.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let duration = self.duration_s();
+        check(
+            "duration_s",
+            duration,
+            duration > 0.0 && duration <= 600.0,
+            "0 < t ≤ 600 s",
+        )?;
+        let f = self.freq_hz();
+        check("freq_hz", f, f > 0.0 && f <= MAX_FREQ_HZ, "0 < f ≤ 3 Hz")?;
+        match self {
+            Self::Erase { erase: e, .. } => {
+                let (lo, hi) = PAPER_HEIGHT_RANGE_M;
+                check(
+                    "erase.paper_height_m",
+                    e.paper_height_m,
+                    (lo..=hi).contains(&e.paper_height_m),
+                    "0.02–0.09 m (2–9 cm)",
+                )?;
+                positive2("erase.plate_half_size_m", e.plate_half_size_m, 0.3)?;
+                check(
+                    "erase.eraser_length_m",
+                    e.eraser_length_m,
+                    (0.0..=0.06).contains(&e.eraser_length_m),
+                    "0–0.06 m",
+                )?;
+                positive2("erase.footprint_m", e.footprint_m, 0.05)?;
+                contact("erase.contact", &e.contact)?;
+                friction("erase.friction", &e.friction)?;
+                let l = &e.line;
+                check(
+                    "erase.line.width_m",
+                    l.width_m,
+                    l.width_m > 0.0 && l.width_m <= 0.05,
+                    "0 < w ≤ 0.05 m",
+                )?;
+                check(
+                    "erase.line.cell_m",
+                    l.cell_m,
+                    l.cell_m >= 2e-4 && l.cell_m <= 0.005,
+                    "0.2–5 mm",
+                )?;
+                check(
+                    "erase.line.nominal_shoulder_rad",
+                    l.nominal_shoulder_rad,
+                    l.nominal_shoulder_rad.abs() <= 1.2,
+                    "|θ2| ≤ 1.2 rad",
+                )?;
+                let w = &e.wear;
+                check(
+                    "erase.wear.coefficient_per_pa_m",
+                    w.coefficient_per_pa_m,
+                    w.coefficient_per_pa_m > 0.0,
+                    "k > 0",
+                )?;
+                check(
+                    "erase.wear.threshold_pressure_pa",
+                    w.threshold_pressure_pa,
+                    w.threshold_pressure_pa >= 0.0,
+                    "p_th ≥ 0 Pa",
+                )?;
+                fraction("erase.wear.erased_below", w.erased_below)?;
+                let a = &e.working_area;
+                check(
+                    "erase.working_area.half_angle_rad",
+                    a.half_angle_rad,
+                    a.half_angle_rad > 0.0 && a.half_angle_rad <= 0.8,
+                    "0 < φ ≤ 0.8 rad",
+                )?;
+                fraction(
+                    "erase.working_area.success_erased_fraction",
+                    a.success_erased_fraction,
+                )?;
+            }
+            Self::Slice { slice: s, .. } => {
+                let (lo, hi) = PAPER_HEIGHT_RANGE_M;
+                check(
+                    "slice.surface_height_m",
+                    s.surface_height_m,
+                    (lo..=hi).contains(&s.surface_height_m),
+                    "0.02–0.09 m",
+                )?;
+                check(
+                    "slice.blade_y_m",
+                    s.blade_y_m,
+                    s.blade_y_m.abs() <= 0.05,
+                    "|y| ≤ 0.05 m",
+                )?;
+                positive2("slice.surface_half_size_m", s.surface_half_size_m, 0.3)?;
+                check(
+                    "slice.nominal_shoulder_rad",
+                    s.nominal_shoulder_rad,
+                    s.nominal_shoulder_rad.abs() <= 1.2,
+                    "|θ2| ≤ 1.2 rad",
+                )?;
+                check(
+                    "slice.cucumber_radius_m",
+                    s.cucumber_radius_m,
+                    s.cucumber_radius_m > 0.003 && s.cucumber_radius_m <= 0.03,
+                    "3–30 mm",
+                )?;
+                check(
+                    "slice.cucumber_length_m",
+                    s.cucumber_length_m,
+                    (0.0..=0.1).contains(&s.cucumber_length_m),
+                    "0–0.1 m",
+                )?;
+                check(
+                    "slice.slice_thickness_m",
+                    s.slice_thickness_m,
+                    s.slice_thickness_m > 0.0 && s.slice_thickness_m <= 0.01,
+                    "0 < t ≤ 10 mm",
+                )?;
+                check(
+                    "slice.fracture_energy_j_m2",
+                    s.fracture_energy_j_m2,
+                    s.fracture_energy_j_m2 > 0.0 && s.fracture_energy_j_m2 <= 5000.0,
+                    "0 < G_c ≤ 5000 J/m²",
+                )?;
+                check(
+                    "slice.blade_stiffness_n_m",
+                    s.blade_stiffness_n_m,
+                    s.blade_stiffness_n_m > 0.0 && s.blade_stiffness_n_m <= 1e5,
+                    "0 < k_b ≤ 1e5 N/m",
+                )?;
+                check(
+                    "slice.blade_damping_n_s_m",
+                    s.blade_damping_n_s_m,
+                    (0.0..=100.0).contains(&s.blade_damping_n_s_m),
+                    "0–100 N·s/m",
+                )?;
+                contact("slice.contact", &s.contact)?;
+                friction("slice.friction", &s.friction)?;
+                check(
+                    "slice.success.min_slices_per_10_s",
+                    s.success.min_slices_per_10_s,
+                    s.success.min_slices_per_10_s >= 0.0,
+                    "≥ 0",
+                )?;
+                fraction(
+                    "slice.success.max_stall_fraction",
+                    s.success.max_stall_fraction,
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check(name: &'static str, value: f64, ok: bool, expected: &'static str) -> Result<(), SimError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::OutOfRange {
+            name,
+            value: value.to_string(),
+            expected,
+        })
+    }
+}
+
+fn fraction(name: &'static str, value: f64) -> Result<(), SimError> {
+    check(
+        name,
+        value,
+        (0.0..=1.0).contains(&value),
+        "a fraction in 0–1",
+    )
+}
+
+fn positive2(name: &'static str, v: [f64; 2], max: f64) -> Result<(), SimError> {
+    match v.iter().find(|x| !(**x > 0.0 && **x <= max)) {
+        Some(x) => Err(SimError::OutOfRange {
+            name,
+            value: x.to_string(),
+            expected: "positive sizes, at most 0.3 m",
+        }),
+        None => Ok(()),
+    }
+}
+
+fn contact(name: &'static str, c: &PenaltyContact) -> Result<(), SimError> {
+    // explicit at 1 ms: the stiffness must stay below what a ~40 g effective tip mass
+    // integrates stably
+    check(
+        name,
+        c.stiffness_n_m,
+        c.stiffness_n_m > 0.0 && c.stiffness_n_m <= 1e5,
+        "stiffness 0 < k ≤ 1e5 N/m",
+    )?;
+    check(
+        name,
+        c.damping_n_s_m,
+        (0.0..=50.0).contains(&c.damping_n_s_m),
+        "damping 0–50 N·s/m",
+    )
+}
+
+fn friction(name: &'static str, f: &StribeckFriction) -> Result<(), SimError> {
+    let ok = f.coulomb_coefficient >= 0.0
+        && f.static_coefficient >= f.coulomb_coefficient
+        && f.static_coefficient <= 3.0
+        && f.stribeck_velocity_m_s > 0.0
+        && f.viscous_coefficient_s_m >= 0.0
+        && f.regularisation_velocity_m_s > 0.0;
+    check(
+        name,
+        f.static_coefficient,
+        ok,
+        "0 ≤ μ_C ≤ μ_S ≤ 3, v_S > 0, μ_V ≥ 0, v_ε > 0",
+    )
+}

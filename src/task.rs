@@ -1,0 +1,269 @@
+//! `simbench erase` and `simbench slice`: one trial of a task in simulation.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use policies::{Policy, ScriptedStroke};
+use serde::Serialize;
+use sim::{kinematics, tasks, ArmReach, DeviceParams, EraseMetrics, Scenario, SliceMetrics};
+
+use crate::trial::{self, MotionSummary};
+
+/// Where the shipped scenarios live.
+pub fn scenarios_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+}
+
+/// The drivers that can replace the master.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PolicyChoice {
+    /// [`ScriptedStroke`]: sine on joint 1, constant press; blind to the environment.
+    Scripted,
+}
+
+impl std::str::FromStr for PolicyChoice {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> anyhow::Result<Self> {
+        match s {
+            "scripted" => Ok(Self::Scripted),
+            other => bail!("--policy {other}: unknown policy; expected one of: scripted"),
+        }
+    }
+}
+
+/// Parameters of the scripted stroke.
+#[derive(Debug, Clone, Copy)]
+pub struct ScriptParams {
+    /// Amplitude of joint 1 [rad].
+    pub amplitude_rad: f64,
+    /// Downward force the script commands [N].
+    pub press_force_n: f64,
+}
+
+/// The script aims at a surface this high whatever the real one is [m], 5 mm deep.
+const SCRIPT_REFERENCE_HEIGHT_M: f64 = 0.056 - 0.005;
+
+fn scripted(
+    reach: &ArmReach,
+    shoulder_rad: f64,
+    freq_hz: f64,
+    script: ScriptParams,
+) -> anyhow::Result<ScriptedStroke> {
+    let center = tasks::pose_at_height(reach, shoulder_rad, SCRIPT_REFERENCE_HEIGHT_M)
+        .context("script pose out of reach")?;
+    let geometry = kinematics::Geometry {
+        shoulder_height_m: reach.shoulder_height_m,
+        upper_arm_m: reach.upper_arm_m,
+        tool_m: reach.tool_m,
+    };
+    // the torque the slave must exert to push down on the surface with `press_force_n`
+    let press = kinematics::joint_torque_from_tool_force(
+        &geometry,
+        &center,
+        &[0.0, 0.0, -script.press_force_n],
+    );
+    Ok(ScriptedStroke::new(
+        center,
+        script.amplitude_rad,
+        freq_hz,
+        press,
+        1.0,
+    ))
+}
+
+/// One erasing trial's report.
+#[derive(Debug, Clone, Serialize)]
+pub struct EraseReport {
+    /// "erase".
+    pub task: &'static str,
+    /// The driver.
+    pub policy: String,
+    /// Paper height [cm].
+    pub height_cm: f64,
+    /// Frequency command [Hz].
+    pub freq_cmd_hz: f64,
+    /// Trial length [s].
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Environment metrics (success, erased fraction, left the paper, forces).
+    #[serde(flatten)]
+    pub metrics: EraseMetrics,
+    /// Motion of the slave.
+    #[serde(flatten)]
+    pub motion: MotionSummary,
+}
+
+/// One slicing trial's report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SliceReport {
+    /// "slice".
+    pub task: &'static str,
+    /// The driver.
+    pub policy: String,
+    /// Frequency command [Hz].
+    pub freq_cmd_hz: f64,
+    /// Trial length [s].
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Environment metrics.
+    #[serde(flatten)]
+    pub metrics: SliceMetrics,
+    /// Motion of the slave.
+    #[serde(flatten)]
+    pub motion: MotionSummary,
+}
+
+/// Runs one trial of `scenario` (an erase or a slice).
+pub fn run(
+    scenario: &Scenario,
+    device: &DeviceParams,
+    policy: PolicyChoice,
+    script: ScriptParams,
+    seed: u64,
+) -> anyhow::Result<TaskReport> {
+    let (freq, duration) = (scenario.freq_hz(), scenario.duration_s());
+    match scenario {
+        Scenario::Erase { erase, .. } => {
+            let rig = tasks::eraser_rig(device.clone(), erase, seed)?;
+            let reach = ArmReach {
+                shoulder_height_m: rig.arms().slave.geometry.shoulder_height_m,
+                upper_arm_m: rig.arms().slave.geometry.upper_arm_m,
+                tool_m: rig.arms().slave.geometry.tool_m,
+            };
+            let mut driver: Box<dyn Policy> = match policy {
+                PolicyChoice::Scripted => Box::new(scripted(
+                    &reach,
+                    erase.line.nominal_shoulder_rad,
+                    freq,
+                    script,
+                )?),
+            };
+            let (rig, log) = trial::run(rig, driver.as_mut(), freq, duration, |_, _| {})?;
+            Ok(TaskReport::Erase(EraseReport {
+                task: "erase",
+                policy: format!("{policy:?}").to_lowercase(),
+                height_cm: 100.0 * erase.paper_height_m,
+                freq_cmd_hz: freq,
+                duration_s: duration,
+                seed,
+                metrics: rig.env().metrics(),
+                motion: log.summary(),
+            }))
+        }
+        Scenario::Slice { slice, .. } => {
+            let rig = tasks::slicer_rig(device.clone(), slice, seed)?;
+            let g = rig.arms().slave.geometry;
+            let reach = ArmReach {
+                shoulder_height_m: g.shoulder_height_m,
+                upper_arm_m: g.upper_arm_m,
+                tool_m: g.tool_m,
+            };
+            let mut driver: Box<dyn Policy> = match policy {
+                PolicyChoice::Scripted => {
+                    Box::new(scripted(&reach, slice.nominal_shoulder_rad, freq, script)?)
+                }
+            };
+            let (rig, log) = trial::run(rig, driver.as_mut(), freq, duration, |_, _| {})?;
+            Ok(TaskReport::Slice(SliceReport {
+                task: "slice",
+                policy: format!("{policy:?}").to_lowercase(),
+                freq_cmd_hz: freq,
+                duration_s: duration,
+                seed,
+                metrics: rig.env().metrics(),
+                motion: log.summary(),
+            }))
+        }
+    }
+}
+
+/// Either task's report.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum TaskReport {
+    /// An erasing trial.
+    Erase(EraseReport),
+    /// A slicing trial.
+    Slice(SliceReport),
+}
+
+impl std::fmt::Display for TaskReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let freq = |m: &MotionSummary| {
+            m.peak_freq_hz
+                .map_or("n/a".to_owned(), |x| format!("{x:.2} Hz"))
+        };
+        let torque = |m: &MotionSummary| {
+            m.peak_torque_nm
+                .map(|t| format!("{:.0}", 1e3 * t))
+                .join(", ")
+        };
+        match self {
+            Self::Erase(r) => {
+                writeln!(
+                    f,
+                    "erase | height {:.1} cm | command {:.2} Hz | {:.0} s | policy {} | seed {}",
+                    r.height_cm, r.freq_cmd_hz, r.duration_s, r.policy, r.seed
+                )?;
+                writeln!(
+                    f,
+                    "  success               {}",
+                    if r.metrics.success { "yes" } else { "no" }
+                )?;
+                writeln!(
+                    f,
+                    "  erased working area   {:.1} %",
+                    100.0 * r.metrics.erased_fraction
+                )?;
+                writeln!(
+                    f,
+                    "  left the paper        {}",
+                    if r.metrics.left_work_area {
+                        "yes"
+                    } else {
+                        "no"
+                    }
+                )?;
+                writeln!(f, "  measured frequency    {}", freq(&r.motion))?;
+                writeln!(
+                    f,
+                    "  θs1 amplitude         {:.3} rad",
+                    r.motion.theta1_amplitude_rad
+                )?;
+                writeln!(f, "  normal force          mean {:.2} N, peak {:.2} N, contact {:.0} % of the time", r.metrics.mean_normal_force_n, r.metrics.peak_normal_force_n, 100.0 * r.metrics.contact_fraction)?;
+                writeln!(f, "  peak |τs|             [{}] mN·m", torque(&r.motion))
+            }
+            Self::Slice(r) => {
+                writeln!(
+                    f,
+                    "slice | command {:.2} Hz | {:.0} s | policy {} | seed {}",
+                    r.freq_cmd_hz, r.duration_s, r.policy, r.seed
+                )?;
+                writeln!(
+                    f,
+                    "  success               {}",
+                    if r.metrics.success { "yes" } else { "no" }
+                )?;
+                writeln!(
+                    f,
+                    "  slices / stalls       {} / {}",
+                    r.metrics.slices, r.metrics.stalls
+                )?;
+                writeln!(
+                    f,
+                    "  peak blade force      {:.2} N",
+                    r.metrics.peak_blade_force_n
+                )?;
+                writeln!(f, "  measured frequency    {}", freq(&r.motion))?;
+                writeln!(
+                    f,
+                    "  θs1 amplitude         {:.3} rad",
+                    r.motion.theta1_amplitude_rad
+                )?;
+                writeln!(f, "  peak |τs|             [{}] mN·m", torque(&r.motion))
+            }
+        }
+    }
+}

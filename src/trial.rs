@@ -1,0 +1,100 @@
+//! One trial of a task: a policy replaces the master every 20 ms, the 1 kHz controller
+//! drives the slave in its environment.
+
+use control::{JointState, Pair, Rig, POLICY_PERIOD_S};
+use policies::{slave_command, Observation, Policy};
+use serde::Serialize;
+use sim::{Environment, SimRig};
+
+use crate::rigloop::SlaveLoop;
+
+/// The time series of a trial (1 kHz).
+#[derive(Debug, Clone, Default)]
+pub struct TrialLog {
+    /// Simulated time [s].
+    pub time_s: Vec<f64>,
+    /// Slave response per tick.
+    pub slave: Vec<JointState>,
+    /// Slave command per tick.
+    pub command: Vec<JointState>,
+    /// Force of the environment on the tool [N] per tick.
+    pub env_force_n: Vec<[f64; 3]>,
+}
+
+/// Summary of the slave's motion over a trial.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MotionSummary {
+    /// FFT peak frequency of θ_s1 [Hz], after the first second.
+    pub peak_freq_hz: Option<f64>,
+    /// Peak |τ_res| per joint [N·m].
+    pub peak_torque_nm: [f64; 3],
+    /// Half the peak-to-peak swing of θ_s1 after the first second [rad].
+    pub theta1_amplitude_rad: f64,
+}
+
+impl TrialLog {
+    /// Peak frequency, torque peaks and stroke amplitude.
+    pub fn summary(&self) -> MotionSummary {
+        let skip = (1.0 / control::CONTROL_PERIOD_S) as usize;
+        let theta1: Vec<f64> = self
+            .slave
+            .iter()
+            .skip(skip)
+            .map(|s| s.theta_rad[0])
+            .collect();
+        let peak_torque_nm = self.slave.iter().fold([0.0f64; 3], |acc, s| {
+            std::array::from_fn(|j| acc[j].max(s.torque_nm[j].abs()))
+        });
+        let (lo, hi) = theta1
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        MotionSummary {
+            peak_freq_hz: control::peak_frequency_hz(&theta1, 1.0 / control::CONTROL_PERIOD_S),
+            peak_torque_nm,
+            theta1_amplitude_rad: if theta1.is_empty() {
+                0.0
+            } else {
+                0.5 * (hi - lo)
+            },
+        }
+    }
+}
+
+/// Runs `policy` on `rig` for `duration_s` with frequency command `freq_cmd_hz`.
+/// Returns the rig (its environment holds the task's metrics) and the log.
+pub fn run<E: Environment>(
+    rig: SimRig<E>,
+    policy: &mut dyn Policy,
+    freq_cmd_hz: f64,
+    duration_s: f64,
+    mut on_tick: impl FnMut(&SimRig<E>, f64),
+) -> anyhow::Result<(SimRig<E>, TrialLog)> {
+    let mut lp = SlaveLoop::new(rig)?;
+    let ticks = (duration_s / control::CONTROL_PERIOD_S).round() as usize;
+    let per_policy = (POLICY_PERIOD_S / control::CONTROL_PERIOD_S).round() as usize;
+    policy.reset();
+    let mut log = TrialLog::default();
+    let mut command = JointState::default();
+    let mut response: Pair<JointState> = Pair::default();
+    for k in 0..ticks {
+        if k % per_policy == 0 {
+            if k == 0 {
+                let angles = lp.rig.read_angles()?;
+                response.slave.theta_rad = angles.slave;
+            }
+            let prediction = policy.step(&Observation {
+                slave: response.slave,
+                freq_cmd_hz,
+            });
+            command = slave_command(&prediction);
+        }
+        response = lp.tick(&command)?;
+        let t = lp.rig.time_s();
+        log.time_s.push(t);
+        log.slave.push(response.slave);
+        log.command.push(command);
+        log.env_force_n.push(lp.rig.env_force_n());
+        on_tick(&lp.rig, t);
+    }
+    Ok((lp.rig, log))
+}

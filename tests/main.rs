@@ -2,5 +2,6 @@
 
 mod bad_input;
 mod bode;
+mod tasks;
 mod teleop;
 mod util;

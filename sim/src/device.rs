@@ -84,7 +84,7 @@ impl DeviceParams {
         })?;
         let mut params: Self = toml::from_str(&text).map_err(|e| SimError::DeviceToml {
             path: path.to_owned(),
-            message: e.message().to_owned(),
+            message: crate::error::toml_error_line(&text, &e),
         })?;
         params.base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
         params.validate()?;

@@ -49,3 +49,16 @@ pub enum SimError {
         message: String,
     },
 }
+
+/// One line describing a TOML parse error: the parser's message and the offending line.
+pub(crate) fn toml_error_line(text: &str, err: &toml::de::Error) -> String {
+    let message = err.message().replace('\n', " ");
+    match err.span() {
+        Some(span) => {
+            let line_no = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            let line = text.lines().nth(line_no - 1).unwrap_or("").trim();
+            format!("line {line_no} (`{line}`): {message}")
+        }
+        None => message,
+    }
+}

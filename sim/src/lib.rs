@@ -43,4 +43,6 @@ pub fn assets_dir() -> std::path::PathBuf {
 }
 
 #[cfg(test)]
+mod env_tests;
+#[cfg(test)]
 mod tests;

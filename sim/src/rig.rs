@@ -6,7 +6,9 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use crate::{kinematics::Geometry, DeviceParams, Environment, SimError, ToolState, TouchArm};
+use crate::{
+    kinematics, kinematics::Geometry, DeviceParams, Environment, SimError, ToolState, TouchArm,
+};
 
 /// A rigid, frictionless wall for the slave's tool: the half-space `n·p ≥ d` is solid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,18 +205,17 @@ impl<E: Environment> SimRig<E> {
         self.env_force_n
     }
 
-    /// The slave's tool point in its base frame (the environments' coordinates).
+    /// The slave's tool point in its base frame (the environments' coordinates), from
+    /// the joint state through the arm's kinematics.
     pub fn slave_tool(&self) -> ToolState {
         let arm = &self.arms.slave;
-        let p = arm.tool_position_world_m(&self.world);
-        let v = self.world.bodies.get(arm.forearm).map_or([0.0; 3], |rb| {
-            let v = rb.velocity_at_point(Vector::new(p[0] as Real, p[1] as Real, p[2] as Real));
-            [v.x, v.y, v.z].map(f64::from)
-        });
+        let theta = arm.angles_rad(&self.world);
+        let omega = arm.velocities_rad_s(&self.world);
+        let jac = kinematics::tool_jacobian(&arm.geometry, &theta);
         ToolState {
-            position_m: std::array::from_fn(|i| p[i] - arm.base_m[i]),
-            velocity_m_s: v,
-            yaw_rad: arm.angles_rad(&self.world)[0],
+            position_m: kinematics::tool_position_m(&arm.geometry, &theta),
+            velocity_m_s: std::array::from_fn(|i| (0..3).map(|j| jac[j][i] * omega[j]).sum()),
+            yaw_rad: theta[0],
         }
     }
 

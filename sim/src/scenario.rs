@@ -11,8 +11,8 @@ use crate::{
 };
 
 /// A task and its environment.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(tag = "task", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "task", rename_all = "snake_case")]
 pub enum Scenario {
     /// Erase a pencil line (paper §III-A, IV-C).
     Erase {
@@ -34,6 +34,31 @@ pub enum Scenario {
     },
 }
 
+#[derive(Deserialize)]
+struct TaskTag {
+    task: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EraseFile {
+    #[allow(dead_code, reason = "read by TaskTag")]
+    task: String,
+    duration_s: f64,
+    freq_hz: f64,
+    erase: EraseParams,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SliceFile {
+    #[allow(dead_code, reason = "read by TaskTag")]
+    task: String,
+    duration_s: f64,
+    freq_hz: f64,
+    slice: SliceParams,
+}
+
 /// Heights of the paper surface the arm reaches with the eraser [m] (documented range:
 /// the paper's 3.5–7.6 cm with margin on both sides).
 pub const PAPER_HEIGHT_RANGE_M: (f64, f64) = (0.02, 0.09);
@@ -49,10 +74,37 @@ impl Scenario {
             path: path.to_owned(),
             source,
         })?;
-        let scenario: Self = toml::from_str(&text).map_err(|e| SimError::Scenario {
+        let bad = |message: String| SimError::Scenario {
             path: path.to_owned(),
-            message: e.message().replace('\n', " "),
-        })?;
+            message,
+        };
+        let parse_err = |e: toml::de::Error| bad(crate::error::toml_error_line(&text, &e));
+        // Read the tag first, then the task's own file type, so that parse errors keep
+        // the position of the offending key (serde's tagged enums lose it).
+        let tag: TaskTag = toml::from_str(&text).map_err(parse_err)?;
+        let scenario = match tag.task.as_str() {
+            "erase" => {
+                let f: EraseFile = toml::from_str(&text).map_err(parse_err)?;
+                Self::Erase {
+                    duration_s: f.duration_s,
+                    freq_hz: f.freq_hz,
+                    erase: f.erase,
+                }
+            }
+            "slice" => {
+                let f: SliceFile = toml::from_str(&text).map_err(parse_err)?;
+                Self::Slice {
+                    duration_s: f.duration_s,
+                    freq_hz: f.freq_hz,
+                    slice: f.slice,
+                }
+            }
+            other => {
+                return Err(bad(format!(
+                    "unknown task `{other}`: expected \"erase\" or \"slice\""
+                )))
+            }
+        };
         scenario.validate().map_err(|e| match e {
             SimError::OutOfRange {
                 name,

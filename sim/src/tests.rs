@@ -192,3 +192,44 @@ fn same_seed_same_run_and_encoders_quantise() {
         "{counts}"
     );
 }
+
+#[test]
+fn tool_state_matches_the_rapier_bodies() {
+    let mut rig = SimRig::shipped(
+        Pair {
+            master: [0.0; 3],
+            slave: [0.1, 0.3, 0.6],
+        },
+        4,
+    )
+    .expect("rig");
+    let before = rig.arms().slave.tool_position_world_m(rig.world());
+    for _ in 0..50 {
+        rig.apply_torques(&Pair {
+            master: [0.0; 3],
+            slave: [0.05, 0.2, 0.05],
+        })
+        .expect("step");
+    }
+    let tool = rig.slave_tool();
+    let body = rig.arms().slave.tool_position_world_m(rig.world());
+    for i in 0..3 {
+        assert!(
+            (tool.position_m[i] + rig.arms().slave.base_m[i] - body[i]).abs() < 1e-5,
+            "axis {i}"
+        );
+    }
+    // the tool moved, and its velocity integrates to (about) the displacement
+    let moved: f64 = (0..3)
+        .map(|i| (body[i] - before[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(moved > 1e-3, "moved {moved} m");
+    let speed: f64 = tool.velocity_m_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // constant torque from rest: mean speed is about half the final speed
+    let mean = moved / 0.05;
+    assert!(
+        speed > 1.2 * mean && speed < 3.0 * mean,
+        "final speed {speed} vs mean {mean}"
+    );
+}

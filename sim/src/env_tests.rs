@@ -1,0 +1,241 @@
+//! Physics of the contact environments, driven with a kinematic tool (no arm): the
+//! tool's state is prescribed, the environment's forces and wear are compared with
+//! their closed forms.
+
+use crate::{
+    environment::{Environment, ToolState},
+    ArmReach, Eraser, Scenario, Slicer,
+};
+
+fn erase_params() -> crate::EraseParams {
+    match Scenario::load(&crate::assets_dir().join("../scenarios/erase.toml")).expect("erase.toml")
+    {
+        Scenario::Erase { erase, .. } => erase,
+        Scenario::Slice { .. } => unreachable!("erase.toml holds an erase scenario"),
+    }
+}
+
+fn slice_params() -> crate::SliceParams {
+    match Scenario::load(&crate::assets_dir().join("../scenarios/slice.toml")).expect("slice.toml")
+    {
+        Scenario::Slice { slice, .. } => slice,
+        Scenario::Erase { .. } => unreachable!("slice.toml holds a slice scenario"),
+    }
+}
+
+const REACH: ArmReach = ArmReach {
+    shoulder_height_m: 0.14,
+    upper_arm_m: 0.134,
+    tool_m: 0.153,
+};
+
+#[test]
+fn friction_coefficient_follows_the_stribeck_curve() {
+    let f = erase_params().friction;
+    // at rest: static; well above v_S: Coulomb plus the viscous rise
+    approx::assert_relative_eq!(
+        f.coefficient(0.0),
+        f.static_coefficient,
+        max_relative = 1e-12
+    );
+    let v = 0.5;
+    let expected = f.coulomb_coefficient + f.viscous_coefficient_s_m * v;
+    approx::assert_relative_eq!(f.coefficient(v), expected, max_relative = 1e-6);
+    // the curve dips: slower than the Stribeck velocity needs more, and so does fast
+    let (slow, mid, fast) = (f.coefficient(0.01), f.coefficient(0.1), f.coefficient(0.8));
+    assert!(
+        slow > mid && fast > mid,
+        "μ(0.01) = {slow}, μ(0.1) = {mid}, μ(0.8) = {fast}"
+    );
+    // minimum at dμ/dv = 0 lies a little above v_S
+    let (vmin, _) = (1..400)
+        .map(|i| i as f64 * 0.001)
+        .map(|v| (v, f.coefficient(v)))
+        .fold((0.0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a });
+    assert!(
+        vmin > f.stribeck_velocity_m_s && vmin < 0.2,
+        "μ is smallest at {vmin} m/s"
+    );
+}
+
+#[test]
+fn a_block_dragged_at_constant_speed_sees_mu_v_times_the_normal_force() {
+    let p = erase_params();
+    let mut eraser = Eraser::new(p.clone(), REACH).expect("layout");
+    let r = eraser.line_radius_m();
+    // pressed 0.05 mm into the paper, dragged along y at 0.2 m/s
+    let depth = 5e-5;
+    let v = 0.2;
+    let mut y = -0.03;
+    for _ in 0..100 {
+        let tool = ToolState {
+            position_m: [r, y, p.paper_height_m - depth],
+            velocity_m_s: [0.0, v, 0.0],
+            yaw_rad: 0.0,
+        };
+        let f = eraser.tool_force_n(&tool, 1e-3);
+        let normal = p.contact.stiffness_n_m * depth;
+        approx::assert_relative_eq!(f[2], normal, max_relative = 1e-9);
+        let expected = -p.friction.coefficient(v)
+            * normal
+            * (v / p.friction.regularisation_velocity_m_s).tanh();
+        approx::assert_relative_eq!(f[1], expected, max_relative = 1e-9);
+        assert_eq!(f[0], 0.0);
+        y += v * 1e-3;
+    }
+}
+
+#[test]
+fn a_stroke_removes_what_the_wear_law_predicts() {
+    // One pass of the footprint over a cell with pressure p and tangential footprint
+    // length b slides it a distance b under the eraser: Δg = k·(p − p_th)·b.
+    let p = erase_params();
+    let mut eraser = Eraser::new(p.clone(), REACH).expect("layout");
+    let r = eraser.line_radius_m();
+    let depth = 2.5e-5; // 0.5 N
+    let normal = p.contact.stiffness_n_m * depth;
+    let pressure = normal / (p.footprint_m[0] * p.footprint_m[1]);
+    let expected_per_pass =
+        p.wear.coefficient_per_pa_m * (pressure - p.wear.threshold_pressure_pa) * p.footprint_m[1];
+    assert!(
+        expected_per_pass > 0.05 && expected_per_pass < 0.5,
+        "{expected_per_pass}"
+    );
+    let before = eraser.working_area_graphite();
+    let cells = eraser.working_area_cells() as f64;
+    // sweep along the arc θ1 ∈ [−0.3, 0.3] rad at 0.1 m/s, the footprint turning with yaw
+    let (speed, dt) = (0.1, 1e-3);
+    let mut yaw: f64 = -0.3;
+    while yaw < 0.3 {
+        let (s, c) = yaw.sin_cos();
+        let tool = ToolState {
+            position_m: [r * c, r * s, p.paper_height_m - depth],
+            velocity_m_s: [-speed * s, speed * c, 0.0],
+            yaw_rad: yaw,
+        };
+        eraser.tool_force_n(&tool, dt);
+        yaw += speed * dt / r;
+    }
+    let removed_per_cell = (before - eraser.working_area_graphite()) / cells;
+    let rel = removed_per_cell / expected_per_pass - 1.0;
+    assert!(
+        rel.abs() < 0.05,
+        "removed {removed_per_cell:.4} per cell, wear law {expected_per_pass:.4} ({:+.1} %)",
+        100.0 * rel
+    );
+    // below the threshold pressure nothing goes
+    let mut light = Eraser::new(p.clone(), REACH).expect("layout");
+    let light_depth = 0.5 * p.wear.threshold_pressure_pa * p.footprint_m[0] * p.footprint_m[1]
+        / p.contact.stiffness_n_m;
+    for k in 0..200 {
+        let y = -0.01 + k as f64 * 1e-4;
+        light.tool_force_n(
+            &ToolState {
+                position_m: [r, y, p.paper_height_m - light_depth],
+                velocity_m_s: [0.0, 0.1, 0.0],
+                yaw_rad: 0.0,
+            },
+            dt,
+        );
+    }
+    approx::assert_relative_eq!(light.working_area_graphite(), cells, max_relative = 1e-12);
+}
+
+#[test]
+fn leaving_the_plate_is_flagged_and_the_tool_drops_to_the_desk() {
+    let p = erase_params();
+    let mut eraser = Eraser::new(p.clone(), REACH).expect("layout");
+    let r = eraser.line_radius_m();
+    let off = p.plate_half_size_m[1] + 0.01;
+    let f = eraser.tool_force_n(
+        &ToolState {
+            position_m: [r, off, p.paper_height_m - 1e-4],
+            ..Default::default()
+        },
+        1e-3,
+    );
+    assert_eq!(f, [0.0; 3], "no paper under the eraser beyond the plate");
+    assert!(eraser.metrics().left_work_area);
+    let f = eraser.tool_force_n(
+        &ToolState {
+            position_m: [r, off, -1e-4],
+            ..Default::default()
+        },
+        1e-3,
+    );
+    assert!(f[2] > 0.0, "the desk is there");
+}
+
+#[test]
+fn the_blade_needs_the_fracture_force_and_the_cut_takes_the_fracture_energy() {
+    let p = slice_params();
+    let mut slicer = Slicer::new(p.clone(), REACH).expect("layout");
+    let r = p.cucumber_radius_m;
+    approx::assert_relative_eq!(
+        slicer.critical_force_n(r),
+        p.fracture_energy_j_m2 * 2.0 * r,
+        max_relative = 1e-12
+    );
+    assert_eq!(slicer.critical_force_n(0.0), 0.0);
+    // Push the cucumber across the blade at constant speed, pressed on the surface:
+    // the work against the blade is G_c·π·r² (the new surface), and one slice results.
+    let depth = 5e-5;
+    let (v, dt) = (0.05, 1e-4);
+    let mut y = p.blade_y_m - r - 0.005;
+    let mut work = 0.0;
+    while y < p.blade_y_m + r + 0.005 {
+        let tool = ToolState {
+            position_m: [0.236, y, p.surface_height_m - depth],
+            velocity_m_s: [0.0, v, 0.0],
+            yaw_rad: 0.0,
+        };
+        slicer.tool_force_n(&tool, dt);
+        work += slicer.blade_force_n() * v * dt;
+        y += v * dt;
+    }
+    let m = slicer.metrics();
+    assert_eq!((m.slices, m.stalls), (1, 0));
+    let energy = p.fracture_energy_j_m2 * std::f64::consts::PI * r * r;
+    // the elastic indentation stored at the end of the cut is not fracture work
+    assert!(
+        (work / energy - 1.0).abs() < 0.05,
+        "work {work:.4} J vs G_c·π·r² = {energy:.4} J"
+    );
+}
+
+#[test]
+fn a_push_weaker_than_the_fracture_force_stalls_and_is_counted_when_it_retreats() {
+    let p = slice_params();
+    let mut slicer = Slicer::new(p.clone(), REACH).expect("layout");
+    let r = p.cucumber_radius_m;
+    let depth = 5e-5;
+    // creep into the blade until the elastic force balances a 0.5 N push (< 2·G_c·r)
+    let push = 0.5;
+    let mut y = p.blade_y_m - r - 0.002;
+    for _ in 0..20000 {
+        let tool = ToolState {
+            position_m: [0.236, y, p.surface_height_m - depth],
+            velocity_m_s: [0.0, 0.01, 0.0],
+            yaw_rad: 0.0,
+        };
+        slicer.tool_force_n(&tool, 1e-4);
+        if slicer.blade_force_n() >= push {
+            break;
+        }
+        y += 1e-6;
+    }
+    assert!(slicer.blade_force_n() >= push, "the blade holds the push");
+    // retreat
+    for _ in 0..100 {
+        y -= 1e-4;
+        let tool = ToolState {
+            position_m: [0.236, y, p.surface_height_m - depth],
+            velocity_m_s: [0.0, -0.1, 0.0],
+            yaw_rad: 0.0,
+        };
+        slicer.tool_force_n(&tool, 1e-3);
+    }
+    let m = slicer.metrics();
+    assert_eq!((m.slices, m.stalls), (0, 1));
+    assert!(!m.success);
+}

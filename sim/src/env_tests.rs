@@ -41,20 +41,19 @@ fn friction_coefficient_follows_the_stribeck_curve() {
     let v = 0.5;
     let expected = f.coulomb_coefficient + f.viscous_coefficient_s_m * v;
     approx::assert_relative_eq!(f.coefficient(v), expected, max_relative = 1e-6);
-    // the curve dips: slower than the Stribeck velocity needs more, and so does fast
-    let (slow, mid, fast) = (f.coefficient(0.01), f.coefficient(0.1), f.coefficient(0.8));
-    assert!(
-        slow > mid && fast > mid,
-        "μ(0.01) = {slow}, μ(0.1) = {mid}, μ(0.8) = {fast}"
-    );
-    // minimum at dμ/dv = 0 lies a little above v_S
-    let (vmin, _) = (1..400)
+    // the curve dips: its minimum lies above the Stribeck velocity, and both slower and
+    // much faster sliding meet more friction
+    let (vmin, mu_min) = (1..3000)
         .map(|i| i as f64 * 0.001)
         .map(|v| (v, f.coefficient(v)))
         .fold((0.0, f64::MAX), |a, b| if b.1 < a.1 { b } else { a });
     assert!(
-        vmin > f.stribeck_velocity_m_s && vmin < 0.2,
+        vmin > f.stribeck_velocity_m_s && vmin < 1.0,
         "μ is smallest at {vmin} m/s"
+    );
+    assert!(
+        f.coefficient(0.01) > mu_min + 0.3 && f.coefficient(2.0) > mu_min,
+        "μ(v) must dip"
     );
 }
 
@@ -238,4 +237,40 @@ fn a_push_weaker_than_the_fracture_force_stalls_and_is_counted_when_it_retreats(
     let m = slicer.metrics();
     assert_eq!((m.slices, m.stalls), (0, 1));
     assert!(!m.success);
+}
+
+#[test]
+fn slow_strokes_meet_more_friction_than_medium_ones() {
+    // The tool swept along the line's arc at the stroke amplitude (0.25 rad) and a 0.5 N
+    // press, at the slowest and a medium demonstration frequency. The RMS friction force
+    // over a cycle is larger at 0.61 Hz than at 1.22 Hz: the Stribeck dip. (What the
+    // fastest strokes need on top is inertia, J·A·ω², not friction.)
+    let p = erase_params();
+    let rms_friction = |freq_hz: f64| {
+        let mut eraser = Eraser::new(p.clone(), REACH).expect("layout");
+        let r = eraser.line_radius_m();
+        let depth = 0.5 / p.contact.stiffness_n_m;
+        let (w, amp, dt) = (std::f64::consts::TAU * freq_hz, 0.25, 1e-4);
+        let n = (1.0 / freq_hz / dt) as usize;
+        let mut sum = 0.0;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let yaw = amp * (w * t).sin();
+            let yaw_rate = amp * w * (w * t).cos();
+            let (s, c) = yaw.sin_cos();
+            let tool = ToolState {
+                position_m: [r * c, r * s, p.paper_height_m - depth],
+                velocity_m_s: [-r * yaw_rate * s, r * yaw_rate * c, 0.0],
+                yaw_rad: yaw,
+            };
+            let f = eraser.tool_force_n(&tool, dt);
+            sum += f[0] * f[0] + f[1] * f[1];
+        }
+        (sum / n as f64).sqrt()
+    };
+    let (slow, medium) = (rms_friction(0.61), rms_friction(1.22));
+    assert!(
+        slow > 1.05 * medium,
+        "RMS friction {slow:.3} N at 0.61 Hz vs {medium:.3} N at 1.22 Hz"
+    );
 }

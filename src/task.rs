@@ -144,7 +144,7 @@ pub fn run(
             Ok(TaskReport::Erase(EraseReport {
                 task: "erase",
                 policy: format!("{policy:?}").to_lowercase(),
-                height_cm: 100.0 * erase.paper_height_m,
+                height_cm: (100.0 * erase.paper_height_m * 1e6).round() / 1e6,
                 freq_cmd_hz: freq,
                 duration_s: duration,
                 seed,

@@ -7,6 +7,8 @@
 //! real master (`θ_cmd = θ̂_m`, `θ̇_cmd = θ̂̇_m`, `τ_cmd = −τ̂_m`). This crate depends on
 //! neither backend.
 
+pub mod dataset;
+
 use control::JointState;
 
 /// What a policy sees at one 20 ms step.

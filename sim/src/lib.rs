@@ -17,6 +17,7 @@ pub mod environment;
 mod eraser;
 mod error;
 pub mod kinematics;
+mod operator;
 mod rig;
 mod scenario;
 mod slicer;
@@ -31,6 +32,7 @@ pub use eraser::{
     ArmReach, EraseMetrics, EraseParams, Eraser, LineParams, WearParams, WorkingAreaParams,
 };
 pub use error::SimError;
+pub use operator::{Operator, OperatorParams};
 pub use rig::{SimRig, Wall};
 pub use scenario::{Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
 pub use slicer::{SliceMetrics, SliceParams, SliceSuccessParams, Slicer};

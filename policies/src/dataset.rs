@@ -1,0 +1,429 @@
+//! Demonstration datasets: a directory with one Parquet file per episode and a
+//! `manifest.json` (schema, units, sample rate, scenario, seeds, labels, software
+//! version), readable by pandas/pyarrow without our code.
+//!
+//! Writes are atomic per episode: each file is written under a temporary name and
+//! renamed into place, and the manifest is rewritten (also atomically) after every
+//! episode, so an interrupted collection keeps the episodes it finished.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use parquet::basic::Compression;
+use parquet::column::reader::ColumnReader;
+use parquet::data_type::DoubleType;
+use parquet::file::properties::WriterProperties;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::parser::parse_message_type;
+use serde::{Deserialize, Serialize};
+
+/// Format tag of `manifest.json`.
+pub const FORMAT: &str = "simbench-dataset";
+/// Version of the dataset layout.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Why a dataset could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// File-system trouble (unwritable path, full disk, missing file).
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The directory already holds a dataset.
+    #[error(
+        "{0} already exists and is not empty: choose another --out or pass --force to overwrite it"
+    )]
+    Exists(PathBuf),
+    /// A Parquet file is corrupt or has the wrong layout.
+    #[error("{path}: {message}")]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The manifest is missing, corrupt or of another format.
+    #[error("{path}: {message}")]
+    Manifest {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
+    move |source| DatasetError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// One column of the schema.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColumnSpec {
+    /// Column name (unit suffixed).
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// What it is.
+    pub description: String,
+}
+
+/// One episode's entry in the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeEntry {
+    /// File name inside the dataset directory.
+    pub file: String,
+    /// Rows (ticks).
+    pub rows: usize,
+    /// Metronome (commanded) frequency [Hz].
+    pub freq_cmd_hz: f64,
+    /// Paper height [m].
+    pub height_m: f64,
+    /// Seed of the simulation and the operator.
+    pub seed: u64,
+    /// Frequency label: FFT peak of θ_s1 [Hz].
+    pub label_freq_hz: f64,
+    /// Anything else worth keeping per episode (metrics).
+    #[serde(default)]
+    pub extra: BTreeMap<String, serde_json::Value>,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// Version of the software that wrote it.
+    pub software_version: String,
+    /// Sample rate of every column [Hz].
+    pub sample_rate_hz: f64,
+    /// Columns, in file order.
+    pub schema: Vec<ColumnSpec>,
+    /// How the data was made (scenario, operator, device), free-form.
+    pub scenario: serde_json::Value,
+    /// The finished episodes.
+    pub episodes: Vec<EpisodeEntry>,
+}
+
+impl Manifest {
+    /// Reads and checks `DIR/manifest.json`.
+    pub fn load(dir: &Path) -> Result<Self, DatasetError> {
+        let path = dir.join("manifest.json");
+        let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+        let m: Self = serde_json::from_str(&text).map_err(|e| DatasetError::Manifest {
+            path: path.clone(),
+            message: format!("not a valid manifest: {e}"),
+        })?;
+        if m.format != FORMAT || m.format_version != FORMAT_VERSION {
+            return Err(DatasetError::Manifest {
+                path,
+                message: format!(
+                    "format {} v{}, expected {FORMAT} v{FORMAT_VERSION}",
+                    m.format, m.format_version
+                ),
+            });
+        }
+        Ok(m)
+    }
+}
+
+/// An episode's columns, all `f64`, equal length.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Episode {
+    /// Column names in order.
+    pub names: Vec<String>,
+    /// Column values.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Episode {
+    /// An empty episode with these columns.
+    pub fn with_columns(names: &[String]) -> Self {
+        Self {
+            names: names.to_vec(),
+            columns: vec![Vec::new(); names.len()],
+        }
+    }
+
+    /// Appends one row (must have one value per column).
+    pub fn push_row(&mut self, row: &[f64]) {
+        for (col, v) in self.columns.iter_mut().zip(row) {
+            col.push(*v);
+        }
+    }
+
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// A column by name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+
+    /// Writes the episode to `path` atomically (temporary file, then rename).
+    pub fn write(&self, path: &Path) -> Result<(), DatasetError> {
+        let pq = |message: String| DatasetError::Parquet {
+            path: path.to_owned(),
+            message,
+        };
+        let fields: String = self
+            .names
+            .iter()
+            .map(|n| format!("REQUIRED DOUBLE {n}; "))
+            .collect();
+        let schema = Arc::new(
+            parse_message_type(&format!("message episode {{ {fields}}}"))
+                .map_err(|e| pq(e.to_string()))?,
+        );
+        let props = Arc::new(
+            WriterProperties::builder()
+                .set_compression(Compression::SNAPPY)
+                .build(),
+        );
+        let tmp = path.with_extension("parquet.partial");
+        let file = File::create(&tmp).map_err(io(&tmp))?;
+        let mut writer =
+            SerializedFileWriter::new(file, schema, props).map_err(|e| pq(e.to_string()))?;
+        let mut group = writer.next_row_group().map_err(|e| pq(e.to_string()))?;
+        let mut i = 0;
+        while let Some(mut col) = group.next_column().map_err(|e| pq(e.to_string()))? {
+            col.typed::<DoubleType>()
+                .write_batch(&self.columns[i], None, None)
+                .map_err(|e| pq(e.to_string()))?;
+            col.close().map_err(|e| pq(e.to_string()))?;
+            i += 1;
+        }
+        group.close().map_err(|e| pq(e.to_string()))?;
+        let file = writer.into_inner().map_err(|e| pq(e.to_string()))?;
+        file.sync_all().map_err(io(&tmp))?;
+        std::fs::rename(&tmp, path).map_err(io(path))
+    }
+
+    /// Reads an episode, checking that every column is a required `DOUBLE` and all
+    /// have the same length with finite values.
+    pub fn read(path: &Path) -> Result<Self, DatasetError> {
+        let pq = |message: String| DatasetError::Parquet {
+            path: path.to_owned(),
+            message,
+        };
+        let file = File::open(path).map_err(io(path))?;
+        let reader = SerializedFileReader::new(file)
+            .map_err(|e| pq(format!("not a readable Parquet file ({e})")))?;
+        let meta = reader.metadata();
+        let schema = meta.file_metadata().schema_descr();
+        let names: Vec<String> = schema
+            .columns()
+            .iter()
+            .map(|c| c.name().to_owned())
+            .collect();
+        let mut columns = vec![Vec::new(); names.len()];
+        for g in 0..meta.num_row_groups() {
+            let group = reader.get_row_group(g).map_err(|e| pq(e.to_string()))?;
+            let rows = meta.row_group(g).num_rows() as usize;
+            for (c, out) in columns.iter_mut().enumerate() {
+                match group.get_column_reader(c).map_err(|e| pq(e.to_string()))? {
+                    ColumnReader::DoubleColumnReader(mut r) => {
+                        let mut values = Vec::with_capacity(rows);
+                        let mut read = 0;
+                        while read < rows {
+                            let (records, _, _) = r
+                                .read_records(rows - read, None, None, &mut values)
+                                .map_err(|e| pq(e.to_string()))?;
+                            if records == 0 {
+                                break;
+                            }
+                            read += records;
+                        }
+                        out.extend(values);
+                    }
+                    _ => return Err(pq(format!("column `{}` is not DOUBLE", names[c]))),
+                }
+            }
+        }
+        let rows = columns.first().map_or(0, Vec::len);
+        for (name, col) in names.iter().zip(&columns) {
+            if col.len() != rows {
+                return Err(pq(format!(
+                    "column `{name}` has {} rows, expected {rows}",
+                    col.len()
+                )));
+            }
+            if let Some(k) = col.iter().position(|v| !v.is_finite()) {
+                return Err(pq(format!(
+                    "column `{name}` holds a non-finite value at row {k}"
+                )));
+            }
+        }
+        Ok(Self { names, columns })
+    }
+}
+
+/// Writes a dataset directory episode by episode.
+#[derive(Debug)]
+pub struct DatasetWriter {
+    dir: PathBuf,
+    manifest: Manifest,
+}
+
+impl DatasetWriter {
+    /// Creates `dir` for a new dataset. Refuses a directory that exists and is not empty
+    /// unless `force`, in which case its previous dataset files are removed.
+    pub fn create(dir: &Path, manifest: Manifest, force: bool) -> Result<Self, DatasetError> {
+        if dir.exists() {
+            let mut entries = std::fs::read_dir(dir).map_err(io(dir))?;
+            if entries.next().is_some() {
+                if !force {
+                    return Err(DatasetError::Exists(dir.to_owned()));
+                }
+                for entry in std::fs::read_dir(dir).map_err(io(dir))? {
+                    let path = entry.map_err(io(dir))?.path();
+                    let ours = path
+                        .extension()
+                        .is_some_and(|e| e == "parquet" || e == "partial")
+                        || path
+                            .file_name()
+                            .is_some_and(|n| n == "manifest.json" || n == "manifest.json.partial");
+                    if ours {
+                        std::fs::remove_file(&path).map_err(io(&path))?;
+                    }
+                }
+            }
+        }
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let writer = Self {
+            dir: dir.to_owned(),
+            manifest,
+        };
+        writer.write_manifest()?;
+        Ok(writer)
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Adds a finished episode: writes its file, then the manifest that lists it.
+    pub fn add(&mut self, episode: &Episode, mut entry: EpisodeEntry) -> Result<(), DatasetError> {
+        entry.rows = episode.rows();
+        episode.write(&self.dir.join(&entry.file))?;
+        self.manifest.episodes.push(entry);
+        self.manifest.episodes.sort_by(|a, b| a.file.cmp(&b.file));
+        self.write_manifest()
+    }
+
+    fn write_manifest(&self) -> Result<(), DatasetError> {
+        let path = self.dir.join("manifest.json");
+        let tmp = self.dir.join("manifest.json.partial");
+        let text =
+            serde_json::to_string_pretty(&self.manifest).map_err(|e| DatasetError::Manifest {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &path).map_err(io(&path))
+    }
+
+    /// The manifest as written so far.
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("simbench-ds-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn manifest() -> Manifest {
+        Manifest {
+            format: FORMAT.into(),
+            format_version: FORMAT_VERSION,
+            software_version: "test".into(),
+            sample_rate_hz: 1000.0,
+            schema: vec![],
+            scenario: serde_json::Value::Null,
+            episodes: vec![],
+        }
+    }
+
+    #[test]
+    fn episodes_round_trip_bit_for_bit_and_the_manifest_lists_them() {
+        let dir = temp("rt");
+        let mut w = DatasetWriter::create(&dir, manifest(), false).expect("create");
+        let names = vec!["time_s".to_owned(), "x_rad".to_owned()];
+        let mut ep = Episode::with_columns(&names);
+        for k in 0..5000 {
+            ep.push_row(&[k as f64 * 1e-3, (k as f64 * 0.01).sin() * 1e-7 + 1.0 / 3.0]);
+        }
+        let entry = EpisodeEntry {
+            file: "episode_000.parquet".into(),
+            rows: 0,
+            freq_cmd_hz: 1.0,
+            height_m: 0.056,
+            seed: 1,
+            label_freq_hz: 1.01,
+            extra: BTreeMap::new(),
+        };
+        w.add(&ep, entry).expect("add");
+        let back = Episode::read(&dir.join("episode_000.parquet")).expect("read");
+        assert_eq!(back, ep);
+        let m = Manifest::load(&dir).expect("manifest");
+        assert_eq!(m.episodes.len(), 1);
+        assert_eq!(m.episodes[0].rows, 5000);
+        // an existing dataset is refused unless forced
+        assert!(matches!(
+            DatasetWriter::create(&dir, manifest(), false),
+            Err(DatasetError::Exists(_))
+        ));
+        DatasetWriter::create(&dir, manifest(), true).expect("forced");
+        assert!(!dir.join("episode_000.parquet").exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_corrupt_or_truncated_file_is_a_clear_error() {
+        let dir = temp("corrupt");
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("e.parquet");
+        std::fs::write(&path, b"PAR1 this is not parquet").expect("write");
+        let err = Episode::read(&path).expect_err("corrupt").to_string();
+        assert!(
+            err.contains("e.parquet") && err.contains("Parquet"),
+            "{err}"
+        );
+        let mut ep = Episode::with_columns(&["a".to_owned()]);
+        ep.push_row(&[1.0]);
+        ep.write(&path).expect("write");
+        let bytes = std::fs::read(&path).expect("read");
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).expect("truncate");
+        assert!(Episode::read(&path).is_err());
+        std::fs::write(dir.join("manifest.json"), "{\"format\": 3}").expect("write");
+        assert!(Manifest::load(&dir)
+            .expect_err("bad manifest")
+            .to_string()
+            .contains("manifest.json"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

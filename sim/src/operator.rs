@@ -1,0 +1,255 @@
+//! A simulated person holding the master: the demonstrator of the data-collection
+//! phase (paper §III-A). The model acts on the master only through the force of a hand
+//! on the stylus, and decides only from what a person perceives: the metronome, the
+//! force felt through the stylus and the slave seen on the paper — both seen and felt
+//! after a reaction delay.
+//!
+//! - **Hand impedance**: a spring–damper between the hand's intended position and the
+//!   stylus (end-point stiffness 200–800 N/m, damping 5–20 N·s/m for a relaxed arm:
+//!   Mussa-Ivaldi, Hogan & Bizzi 1985; Tsuji et al. 1995 — a light fingertip grip sits at
+//!   the low end), plus a downward push that presses the eraser.
+//! - **Rhythm**: the hand's stroke phase runs at the metronome's frequency with a
+//!   cycle-to-cycle timing variability of a few percent of the period and a phase
+//!   correction that removes a fraction of the asynchrony per cycle (sensorimotor
+//!   synchronisation: Repp 2005 reports 2–5 % variability and correction gains of
+//!   0.2–0.5). Above the fastest rhythm a person keeps (≈ 2 Hz for a whole-arm stroke)
+//!   the hand cannot follow; below ≈ 0.6 Hz timing becomes irregular.
+//! - **Reaction delay** (≈ 0.15 s, visual/haptic reaction times 0.1–0.2 s): the seen slave
+//!   and the seen erasure are those of 0.15 s ago.
+//! - **Adaptation, once per stroke**: enlarge or shrink the hand's swing so the slave's
+//!   eraser reaches just past the working area's limits; move the stroke in or out so the
+//!   eraser stays on the line; press harder when the line is not disappearing as fast as
+//!   intended, lighter when it is ahead. This is how the person compensates for the
+//!   control delay and the dynamic interaction: at high frequency the hand swings wider
+//!   than the slave, and the master leads.
+
+use std::collections::VecDeque;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{kinematics, Eraser, SimRig};
+
+/// The operator's parameters (scenario section `[operator]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatorParams {
+    /// Hand end-point stiffness [N/m].
+    pub hand_stiffness_n_m: f64,
+    /// Hand damping [N·s/m].
+    pub hand_damping_n_s_m: f64,
+    /// Reaction delay on what is seen and felt [s].
+    pub reaction_delay_s: f64,
+    /// Cycle-to-cycle timing variability (coefficient of variation of the period) [-].
+    pub timing_cv: f64,
+    /// Fraction of the asynchrony to the metronome corrected per cycle [-].
+    pub phase_correction_per_cycle: f64,
+    /// Fastest stroke rhythm the hand can produce [Hz].
+    pub max_rhythm_hz: f64,
+    /// Below this rhythm, timing variability grows [Hz].
+    pub steady_rhythm_min_hz: f64,
+    /// Where the slave's eraser should turn, beyond the working area's limits [rad].
+    pub target_turn_margin_rad: f64,
+    /// Fraction of the swing error corrected per stroke [-].
+    pub swing_gain: f64,
+    /// Fraction of the radial error corrected per stroke [-].
+    pub radial_gain: f64,
+    /// Initial downward push [N].
+    pub initial_press_n: f64,
+    /// Press range [N].
+    pub press_range_n: [f64; 2],
+    /// Press change per stroke when behind or ahead of the intended erasure [N].
+    pub press_step_n: f64,
+    /// The person means to have the working area erased after this long [s].
+    pub intended_erase_time_s: f64,
+    /// Standard deviation of the hand's positional tremor/noise [m].
+    pub hand_noise_m: f64,
+}
+
+/// What the person perceives, sampled every tick and read after the reaction delay.
+#[derive(Debug, Clone, Copy, Default)]
+struct Percept {
+    slave_yaw_rad: f64,
+    slave_radius_m: f64,
+    erased_fraction: f64,
+}
+
+/// The simulated demonstrator.
+#[derive(Debug, Clone)]
+pub struct Operator {
+    p: OperatorParams,
+    freq_cmd_hz: f64,
+    rng: ChaCha8Rng,
+    time_s: f64,
+    phase_rad: f64,
+    rate_factor: f64,
+    swing_rad: f64,
+    radius_m: f64,
+    press_n: f64,
+    percepts: VecDeque<Percept>,
+    delay_ticks: usize,
+    half_cycle: i64,
+    stroke_peak_yaw_rad: f64,
+    stroke_radius_sum_m: f64,
+    stroke_samples: usize,
+    noise_m: [f64; 2],
+    hand_force_n: [f64; 3],
+}
+
+impl Operator {
+    /// A person who starts at the metronome's first beat, stylus at the rig's start pose.
+    pub fn new(params: OperatorParams, freq_cmd_hz: f64, rig: &SimRig<Eraser>, seed: u64) -> Self {
+        let master = &rig.arms().master;
+        let start = kinematics::tool_position_m(&master.geometry, &rig.true_angles_rad().master);
+        let delay_ticks = (params.reaction_delay_s / control::CONTROL_PERIOD_S).round() as usize;
+        let swing = rig.env().params().working_area.half_angle_rad + params.target_turn_margin_rad;
+        Self {
+            freq_cmd_hz,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_6572_6174_6f72),
+            time_s: 0.0,
+            phase_rad: 0.0,
+            rate_factor: 1.0,
+            swing_rad: swing,
+            radius_m: start[0].hypot(start[1]),
+            press_n: params.initial_press_n,
+            percepts: VecDeque::with_capacity(delay_ticks + 1),
+            delay_ticks,
+            half_cycle: 0,
+            stroke_peak_yaw_rad: 0.0,
+            stroke_radius_sum_m: 0.0,
+            stroke_samples: 0,
+            noise_m: [0.0; 2],
+            hand_force_n: [0.0; 3],
+            p: params,
+        }
+    }
+
+    /// The hand's force on the stylus this tick [N] (world frame).
+    pub fn hand_force_n(&self) -> [f64; 3] {
+        self.hand_force_n
+    }
+
+    /// The current downward push [N].
+    pub fn press_n(&self) -> f64 {
+        self.press_n
+    }
+
+    /// The hand's current swing about the master's yaw axis [rad].
+    pub fn swing_rad(&self) -> f64 {
+        self.swing_rad
+    }
+
+    /// Timing variability at rhythm `f` [-]: the steady value, growing below the
+    /// slowest steady rhythm.
+    fn timing_cv(&self, f: f64) -> f64 {
+        let slow = (self.p.steady_rhythm_min_hz - f).max(0.0) / self.p.steady_rhythm_min_hz;
+        self.p.timing_cv * (1.0 + 6.0 * slow)
+    }
+
+    /// One tick: perceive, adapt at stroke ends, and set the hand force on the master.
+    pub fn act(&mut self, rig: &mut SimRig<Eraser>) {
+        let dt = control::CONTROL_PERIOD_S;
+        self.time_s += dt;
+        // perception, delayed
+        let slave = rig.slave_tool();
+        self.percepts.push_back(Percept {
+            slave_yaw_rad: slave.position_m[1].atan2(slave.position_m[0]),
+            slave_radius_m: slave.position_m[0].hypot(slave.position_m[1]),
+            erased_fraction: rig.env().erased_fraction(),
+        });
+        let seen = if self.percepts.len() > self.delay_ticks {
+            self.percepts.pop_front().unwrap_or_default()
+        } else {
+            self.percepts.front().copied().unwrap_or_default()
+        };
+        self.stroke_peak_yaw_rad = self.stroke_peak_yaw_rad.max(seen.slave_yaw_rad.abs());
+        self.stroke_radius_sum_m += seen.slave_radius_m;
+        self.stroke_samples += 1;
+
+        // rhythm: phase locked to the metronome with variability and correction
+        let f = self.freq_cmd_hz;
+        let w_cmd = std::f64::consts::TAU * f;
+        let metronome = w_cmd * self.time_s;
+        let asynchrony = wrap(metronome - self.phase_rad);
+        let correction = self.p.phase_correction_per_cycle * f * asynchrony;
+        let w_max = std::f64::consts::TAU * self.p.max_rhythm_hz;
+        let rate = (w_cmd * self.rate_factor + correction).clamp(0.0, w_max);
+        self.phase_rad += rate * dt;
+
+        // a stroke ends at each turn of the hand (phase at π/2 + kπ)
+        let half =
+            ((self.phase_rad - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI).floor() as i64;
+        if half != self.half_cycle {
+            self.half_cycle = half;
+            self.end_of_stroke(rig, seen);
+        }
+
+        // ramp in over the first second: lower the stylus and start swinging
+        let ramp = (self.time_s / 1.0).min(1.0);
+        let yaw = ramp * self.swing_rad * self.phase_rad.sin();
+        let master = &rig.arms().master;
+        let theta = rig.true_angles_rad().master;
+        let omega = rig.true_velocities_rad_s().master;
+        let tip = kinematics::tool_position_m(&master.geometry, &theta);
+        let jac = kinematics::tool_jacobian(&master.geometry, &theta);
+        let v: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| jac[j][i] * omega[j]).sum());
+        let target = [
+            self.radius_m * yaw.cos() + self.noise_m[0],
+            self.radius_m * yaw.sin() + self.noise_m[1],
+        ];
+        let (k, b) = (self.p.hand_stiffness_n_m, self.p.hand_damping_n_s_m);
+        self.hand_force_n = [
+            k * (target[0] - tip[0]) - b * v[0],
+            k * (target[1] - tip[1]) - b * v[1],
+            // vertically the hand follows the stylus and pushes down
+            -b * v[2] - ramp * self.press_n,
+        ];
+        rig.set_hand_force_n(self.hand_force_n);
+    }
+
+    fn end_of_stroke(&mut self, rig: &SimRig<Eraser>, seen: Percept) {
+        let p = &self.p;
+        // swing: make the slave turn just past the working area's limit
+        let target_turn = rig.env().params().working_area.half_angle_rad + p.target_turn_margin_rad;
+        if self.time_s > 1.5 {
+            self.swing_rad = (self.swing_rad
+                + p.swing_gain * (target_turn - self.stroke_peak_yaw_rad))
+                .clamp(0.05, 0.6);
+            // radius: keep the eraser on the line
+            let mean_radius = self.stroke_radius_sum_m / self.stroke_samples.max(1) as f64;
+            self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius);
+            // press: erase at the intended pace
+            let intended = ((self.time_s - 1.0) / p.intended_erase_time_s).clamp(0.0, 1.0);
+            if seen.erased_fraction < intended - 0.05 {
+                self.press_n += p.press_step_n;
+            } else if seen.erased_fraction > intended + 0.05 {
+                self.press_n -= 0.5 * p.press_step_n;
+            }
+            self.press_n = self.press_n.clamp(p.press_range_n[0], p.press_range_n[1]);
+        }
+        self.stroke_peak_yaw_rad = 0.0;
+        self.stroke_radius_sum_m = 0.0;
+        self.stroke_samples = 0;
+        // next stroke's timing and the hand's positional noise
+        let cv = self.timing_cv(self.freq_cmd_hz);
+        self.rate_factor = 1.0 + cv * gaussian(&mut self.rng);
+        self.noise_m = [
+            p.hand_noise_m * gaussian(&mut self.rng),
+            p.hand_noise_m * gaussian(&mut self.rng),
+        ];
+    }
+}
+
+/// Wraps an angle to (−π, π].
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * ((a + std::f64::consts::PI) / t).floor()
+}
+
+/// A standard normal draw (Box–Muller).
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
+    let u2: f64 = rng.gen_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, plot, task, teleop};
+use crate::{bench, bode, collect, dataset_plot, plot, task, teleop};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -40,6 +40,66 @@ enum Command {
     Erase(TaskArgs),
     /// One slicing trial: the slave pushes a cucumber across a slicer's blade.
     Slice(TaskArgs),
+    /// Demonstrations by the simulated operator under bilateral control, as a Parquet dataset.
+    Collect(CollectArgs),
+    /// Figures of a dataset or a run.
+    Plot {
+        #[command(subcommand)]
+        what: PlotCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum PlotCommand {
+    /// θ_s1 and τ_s1 of the demonstrations at one height, per frequency (paper Figs. 4–5).
+    Dataset(PlotDatasetArgs),
+}
+
+#[derive(Debug, Args)]
+struct PlotDatasetArgs {
+    /// Dataset directory (from `simbench collect`).
+    dir: PathBuf,
+    /// Paper height to plot [cm].
+    #[arg(long, default_value_t = 5.6)]
+    height: f64,
+    /// Directory for the figures. Default: DIR/plots.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the per-episode statistics as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct CollectArgs {
+    /// Collection plan. Default: scenarios/collect.toml (7 frequencies × 3 heights × 15 s).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Dataset directory to create.
+    #[arg(long, default_value = "data/demos")]
+    out: PathBuf,
+    /// Overwrite an existing dataset in --out.
+    #[arg(long)]
+    force: bool,
+    /// Metronome frequencies [Hz], comma-separated; override the plan.
+    #[arg(long, value_delimiter = ',')]
+    freqs: Option<Vec<f64>>,
+    /// Paper heights [cm], comma-separated; override the plan.
+    #[arg(long, value_delimiter = ',')]
+    heights: Option<Vec<f64>>,
+    /// Episode length [s]; overrides the plan.
+    #[arg(long)]
+    duration_s: Option<f64>,
+    /// Seed of the first episode; overrides the plan.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Episodes simulated in parallel.
+    #[arg(long, default_value_t = default_jobs())]
+    jobs: usize,
+    /// Device file.
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -161,6 +221,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => run_bench(args),
         Command::Erase(args) => run_task("erase", args),
         Command::Slice(args) => run_task("slice", args),
+        Command::Collect(args) => run_collect(args),
+        Command::Plot {
+            what: PlotCommand::Dataset(args),
+        } => run_plot_dataset(args),
     }
 }
 
@@ -299,6 +363,110 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
             r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
         ))
     }
+}
+
+fn run_plot_dataset(args: PlotDatasetArgs) -> anyhow::Result<()> {
+    let stats = dataset_plot::stats(&args.dir)?;
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("plots"));
+    prepare_out_dir(&out)?;
+    let files = dataset_plot::plot(&args.dir, args.height / 100.0, &out)?;
+    if args.json {
+        return emit(&format!("{}\n", serde_json::to_string_pretty(&stats)?));
+    }
+    let mut text = format!(
+        "{:>8} {:>8} {:>9} {:>12} {:>11} {:>13}\n",
+        "height", "cmd Hz", "label Hz", "θs1 amp rad", "τs1 rms mNm", "τs1 amp mNm"
+    );
+    for s in &stats {
+        text += &format!(
+            "{:>6.1}cm {:>8.2} {:>9.3} {:>12.3} {:>11.1} {:>13.1}\n",
+            100.0 * s.height_m,
+            s.freq_cmd_hz,
+            s.label_freq_hz,
+            s.theta1_amplitude_rad,
+            1e3 * s.tau1_rms_nm,
+            1e3 * s.tau1_amplitude_nm
+        );
+    }
+    for f in files {
+        text += &format!("plot: {}\n", f.display());
+    }
+    emit(&text)
+}
+
+fn run_collect(args: CollectArgs) -> anyhow::Result<()> {
+    let path = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| task::scenarios_dir().join("collect.toml"));
+    let mut plan = sim::CollectPlan::load(&path)?;
+    if let Some(f) = &args.freqs {
+        if let Some(bad) = f.iter().find(|x| !(**x > 0.0 && **x <= sim::MAX_FREQ_HZ)) {
+            bail!(
+                "--freqs: {bad} Hz is not a usable frequency; expected values in (0, {}] Hz",
+                sim::MAX_FREQ_HZ
+            );
+        }
+        plan.freqs_hz = f.clone();
+    }
+    if let Some(h) = &args.heights {
+        let (lo, hi) = sim::PAPER_HEIGHT_RANGE_M;
+        if let Some(bad) = h.iter().find(|x| !(**x >= 100.0 * lo && **x <= 100.0 * hi)) {
+            bail!(
+                "--heights: {bad} cm is out of reach; expected heights of {:.0}–{:.0} cm",
+                100.0 * lo,
+                100.0 * hi
+            );
+        }
+        plan.heights_m = h.iter().map(|x| x / 100.0).collect();
+    }
+    if let Some(d) = args.duration_s {
+        if !(d > 0.0 && d <= 600.0) {
+            bail!("--duration-s {d}: expected (0, 600] s");
+        }
+        plan.duration_s = d;
+    }
+    if let Some(s) = args.seed {
+        plan.seed = s;
+    }
+    plan.validate()?;
+    if args.jobs == 0 {
+        bail!("--jobs 0: expected at least one thread");
+    }
+    let device = sim::DeviceParams::load(&args.device)?;
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let start = std::time::Instant::now();
+    let manifest = collect::collect(&plan, &device, &args.out, args.force, args.jobs, progress)?;
+    let mut text = format!(
+        "{} episodes in {} ({:.1} s wall)\n{:>8} {:>8} {:>10} {:>8} {:>9} {:>8}\n",
+        manifest.episodes.len(),
+        args.out.display(),
+        start.elapsed().as_secs_f64(),
+        "freq Hz",
+        "height",
+        "label Hz",
+        "erased",
+        "force N",
+        "success"
+    );
+    for e in &manifest.episodes {
+        let get = |k: &str| e.extra.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+        let ok = e
+            .extra
+            .get("success")
+            .and_then(|v| v.as_bool())
+            .unwrap_or(false);
+        text += &format!(
+            "{:>8.2} {:>6.1}cm {:>10.3} {:>7.1}% {:>9.2} {:>8}\n",
+            e.freq_cmd_hz,
+            100.0 * e.height_m,
+            e.label_freq_hz,
+            100.0 * get("erased_fraction"),
+            get("mean_normal_force_n"),
+            if ok { "yes" } else { "no" }
+        );
+    }
+    emit(&text)
 }
 
 fn run_task(task: &str, args: TaskArgs) -> anyhow::Result<()> {

@@ -8,6 +8,8 @@ use clap::Parser;
 mod bench;
 mod bode;
 mod cli;
+mod collect;
+mod dataset_plot;
 mod plot;
 mod rigloop;
 mod task;

@@ -34,7 +34,6 @@ pub struct BodePoint {
 }
 
 /// A named line series for [`line_plot`].
-#[allow(dead_code, reason = "generic helper for upcoming commands")]
 #[derive(Debug, Clone, Copy)]
 pub struct Series<'a> {
     /// Legend entry; an empty label leaves the series out of the legend.
@@ -81,7 +80,6 @@ pub fn bode_plot(
 ///
 /// Fails with "no points to plot" if no series holds a finite point, and with
 /// an error naming the file if a directory or image cannot be written.
-#[allow(dead_code, reason = "generic helper for upcoming commands")]
 pub fn line_plot(
     series: &[Series<'_>],
     title: &str,

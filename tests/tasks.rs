@@ -16,29 +16,52 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
             continue;
         }
         let text = std::fs::read_to_string(&path).expect("read");
-        let task = if text.contains("task = \"slice\"") {
-            "slice"
+        let scenario = path.to_str().expect("utf8");
+        if text.contains("task = \"collect\"") {
+            let dir = temp_dir("scenario-collect").join("d");
+            let o = simbench(&[
+                "collect",
+                "--scenario",
+                scenario,
+                "--duration-s",
+                "2.5",
+                "--freqs",
+                "1.22",
+                "--heights",
+                "5.6",
+                "--out",
+                dir.to_str().expect("utf8"),
+            ]);
+            assert!(
+                o.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let manifest: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(dir.join("manifest.json")).expect("manifest"),
+            )
+            .expect("json");
+            assert_eq!(manifest["episodes"].as_array().map(Vec::len), Some(1));
         } else {
-            "erase"
-        };
-        let v = run(&[
-            task,
-            "--scenario",
-            path.to_str().expect("utf8"),
-            "--duration-s",
-            "1.5",
-        ]);
-        assert_eq!(v["task"], task, "{}", path.display());
-        assert!(v["success"].is_boolean(), "{}: {v}", path.display());
+            let task = if text.contains("task = \"slice\"") {
+                "slice"
+            } else {
+                "erase"
+            };
+            let v = run(&[task, "--scenario", scenario, "--duration-s", "1.5"]);
+            assert_eq!(v["task"], task, "{}", path.display());
+            assert!(v["success"].is_boolean(), "{}: {v}", path.display());
+        }
         ran += 1;
     }
-    assert!(ran >= 2, "erase.toml and slice.toml at least");
+    assert!(ran >= 3, "erase.toml, slice.toml and collect.toml at least");
 }
 
 #[test]
 fn the_same_script_meets_a_higher_paper_with_more_force_and_a_different_erasure() {
-    let low = run(&["erase", "--height", "4.7"]);
-    let high = run(&["erase", "--height", "6.6"]);
+    let low = run(&["erase", "--height", "3.5"]);
+    let high = run(&["erase", "--height", "5.6"]);
     let (fl, fh) = (
         low["mean_normal_force_n"].as_f64().expect("f"),
         high["mean_normal_force_n"].as_f64().expect("f"),
@@ -55,7 +78,7 @@ fn the_same_script_meets_a_higher_paper_with_more_force_and_a_different_erasure(
         (el - eh).abs() > 0.05,
         "erased {el} at 4.7 cm vs {eh} at 6.6 cm"
     );
-    assert_eq!(low["height_cm"], 4.7);
+    assert_eq!(low["height_cm"], 3.5);
 }
 
 #[test]

@@ -34,7 +34,7 @@ pub use eraser::{
 pub use error::SimError;
 pub use operator::{Operator, OperatorParams};
 pub use rig::{SimRig, Wall};
-pub use scenario::{Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
+pub use scenario::{CollectPlan, Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
 pub use slicer::{SliceMetrics, SliceParams, SliceSuccessParams, Slicer};
 
 /// Directory of the shipped assets (`assets/` at the workspace root).

@@ -67,6 +67,12 @@ pub struct OperatorParams {
     pub hand_noise_m: f64,
 }
 
+/// The person first settles the eraser on the paper, then strokes [s].
+const SETTLE_S: f64 = 1.0;
+
+/// A person does not swing wider than this many times the intended turn [-].
+const MAX_SWING_FACTOR: f64 = 1.6;
+
 /// What the person perceives, sampled every tick and read after the reaction delay.
 #[derive(Debug, Clone, Copy, Default)]
 struct Percept {
@@ -167,15 +173,18 @@ impl Operator {
         self.stroke_radius_sum_m += seen.slave_radius_m;
         self.stroke_samples += 1;
 
-        // rhythm: phase locked to the metronome with variability and correction
+        // rhythm: phase locked to the metronome (which starts once the eraser is down)
+        // with variability and correction
         let f = self.freq_cmd_hz;
         let w_cmd = std::f64::consts::TAU * f;
-        let metronome = w_cmd * self.time_s;
+        let metronome = w_cmd * (self.time_s - SETTLE_S).max(0.0);
         let asynchrony = wrap(metronome - self.phase_rad);
         let correction = self.p.phase_correction_per_cycle * f * asynchrony;
         let w_max = std::f64::consts::TAU * self.p.max_rhythm_hz;
         let rate = (w_cmd * self.rate_factor + correction).clamp(0.0, w_max);
-        self.phase_rad += rate * dt;
+        if self.time_s > SETTLE_S {
+            self.phase_rad += rate * dt;
+        }
 
         // a stroke ends at each turn of the hand (phase at π/2 + kπ)
         let half =
@@ -185,9 +194,11 @@ impl Operator {
             self.end_of_stroke(rig, seen);
         }
 
-        // ramp in over the first second: lower the stylus and start swinging
-        let ramp = (self.time_s / 1.0).min(1.0);
-        let yaw = ramp * self.swing_rad * self.phase_rad.sin();
+        // first put the eraser on the paper (press ramps in over 1 s), then start the
+        // strokes on the metronome, the swing growing over the next second
+        let press_ramp = (self.time_s / SETTLE_S).min(1.0);
+        let swing_ramp = ((self.time_s - SETTLE_S) / SETTLE_S).clamp(0.0, 1.0);
+        let yaw = swing_ramp * self.swing_rad * self.phase_rad.sin();
         let master = &rig.arms().master;
         let theta = rig.true_angles_rad().master;
         let omega = rig.true_velocities_rad_s().master;
@@ -203,7 +214,7 @@ impl Operator {
             k * (target[0] - tip[0]) - b * v[0],
             k * (target[1] - tip[1]) - b * v[1],
             // vertically the hand follows the stylus and pushes down
-            -b * v[2] - ramp * self.press_n,
+            -b * v[2] - press_ramp * self.press_n,
         ];
         rig.set_hand_force_n(self.hand_force_n);
     }
@@ -212,19 +223,25 @@ impl Operator {
         let p = &self.p;
         // swing: make the slave turn just past the working area's limit
         let target_turn = rig.env().params().working_area.half_angle_rad + p.target_turn_margin_rad;
-        if self.time_s > 1.5 {
+        if self.time_s > 2.0 * SETTLE_S + p.reaction_delay_s {
+            let short = self.stroke_peak_yaw_rad < target_turn - p.target_turn_margin_rad;
+            // a person swings wider for a short stroke, but not without bound: past
+            // MAX_SWING_FACTOR × the intended turn the eraser is dragging, so press lighter
+            let max_swing = MAX_SWING_FACTOR * target_turn;
             self.swing_rad = (self.swing_rad
                 + p.swing_gain * (target_turn - self.stroke_peak_yaw_rad))
-                .clamp(0.05, 0.6);
+                .clamp(0.5 * target_turn, max_swing);
+            let dragging = short && self.swing_rad >= 0.95 * max_swing;
             // radius: keep the eraser on the line
             let mean_radius = self.stroke_radius_sum_m / self.stroke_samples.max(1) as f64;
             self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius);
             // press: erase at the intended pace
-            let intended = ((self.time_s - 1.0) / p.intended_erase_time_s).clamp(0.0, 1.0);
-            if seen.erased_fraction < intended - 0.05 {
-                self.press_n += p.press_step_n;
-            } else if seen.erased_fraction > intended + 0.05 {
+            let intended =
+                ((self.time_s - 2.0 * SETTLE_S) / p.intended_erase_time_s).clamp(0.0, 1.0);
+            if dragging || seen.erased_fraction > intended + 0.05 {
                 self.press_n -= 0.5 * p.press_step_n;
+            } else if seen.erased_fraction < intended - 0.05 && !short {
+                self.press_n += p.press_step_n;
             }
             self.press_n = self.press_n.clamp(p.press_range_n[0], p.press_range_n[1]);
         }

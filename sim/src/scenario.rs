@@ -368,3 +368,179 @@ fn friction(name: &'static str, f: &StribeckFriction) -> Result<(), SimError> {
         "0 ≤ μ_C ≤ μ_S ≤ 3, v_S > 0, μ_V ≥ 0, v_ε > 0",
     )
 }
+
+/// A data-collection plan (`scenarios/collect.toml`): the demonstrations of §III-A.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollectPlan {
+    /// Must be "collect".
+    pub task: String,
+    /// The erasing scenario the demonstrations run in, relative to this file.
+    pub base: std::path::PathBuf,
+    /// Length of each episode [s].
+    pub duration_s: f64,
+    /// Metronome frequencies [Hz].
+    pub freqs_hz: Vec<f64>,
+    /// Paper heights [m].
+    pub heights_m: Vec<f64>,
+    /// Seed of the first episode; episode `i` uses `seed + i`.
+    pub seed: u64,
+    /// The simulated demonstrator.
+    pub operator: crate::OperatorParams,
+    /// The erasing environment, read from `base`.
+    #[serde(skip)]
+    pub erase: Option<EraseParams>,
+}
+
+impl CollectPlan {
+    /// Reads a plan and the erasing scenario it names, and validates both.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let bad = |message: String| SimError::Scenario {
+            path: path.to_owned(),
+            message,
+        };
+        let mut plan: Self =
+            toml::from_str(&text).map_err(|e| bad(crate::error::toml_error_line(&text, &e)))?;
+        if plan.task != "collect" {
+            return Err(bad(format!(
+                "task = \"{}\": a collection plan needs task = \"collect\"",
+                plan.task
+            )));
+        }
+        let base = path.parent().unwrap_or(Path::new(".")).join(&plan.base);
+        match Scenario::load(&base)? {
+            Scenario::Erase { erase, .. } => plan.erase = Some(erase),
+            Scenario::Slice { .. } => {
+                return Err(bad(format!(
+                    "base {} must be an erase scenario",
+                    base.display()
+                )))
+            }
+        }
+        plan.validate().map_err(|e| match e {
+            SimError::OutOfRange {
+                name,
+                value,
+                expected,
+            } => bad(format!(
+                "`{name}` = {value} is out of range: expected {expected}"
+            )),
+            other => other,
+        })?;
+        Ok(plan)
+    }
+
+    /// Checks the plan's values.
+    pub fn validate(&self) -> Result<(), SimError> {
+        check(
+            "duration_s",
+            self.duration_s,
+            self.duration_s > 0.0 && self.duration_s <= 600.0,
+            "0 < t ≤ 600 s",
+        )?;
+        if self.freqs_hz.is_empty() || self.heights_m.is_empty() {
+            return Err(SimError::OutOfRange {
+                name: "freqs_hz / heights_m",
+                value: "[]".into(),
+                expected: "at least one value each",
+            });
+        }
+        for &f in &self.freqs_hz {
+            check("freqs_hz", f, f > 0.0 && f <= MAX_FREQ_HZ, "0 < f ≤ 3 Hz")?;
+        }
+        let (lo, hi) = PAPER_HEIGHT_RANGE_M;
+        for &h in &self.heights_m {
+            check(
+                "heights_m",
+                h,
+                (lo..=hi).contains(&h),
+                "0.02–0.09 m (2–9 cm)",
+            )?;
+        }
+        let o = &self.operator;
+        check(
+            "operator.hand_stiffness_n_m",
+            o.hand_stiffness_n_m,
+            o.hand_stiffness_n_m > 0.0 && o.hand_stiffness_n_m <= 2000.0,
+            "0 < k ≤ 2000 N/m",
+        )?;
+        check(
+            "operator.hand_damping_n_s_m",
+            o.hand_damping_n_s_m,
+            (0.0..=50.0).contains(&o.hand_damping_n_s_m),
+            "0–50 N·s/m",
+        )?;
+        check(
+            "operator.reaction_delay_s",
+            o.reaction_delay_s,
+            (0.0..=0.5).contains(&o.reaction_delay_s),
+            "0–0.5 s",
+        )?;
+        check(
+            "operator.timing_cv",
+            o.timing_cv,
+            (0.0..=0.3).contains(&o.timing_cv),
+            "0–0.3",
+        )?;
+        fraction(
+            "operator.phase_correction_per_cycle",
+            o.phase_correction_per_cycle,
+        )?;
+        check(
+            "operator.max_rhythm_hz",
+            o.max_rhythm_hz,
+            o.max_rhythm_hz > 0.0 && o.max_rhythm_hz <= 5.0,
+            "0 < f ≤ 5 Hz",
+        )?;
+        check(
+            "operator.steady_rhythm_min_hz",
+            o.steady_rhythm_min_hz,
+            o.steady_rhythm_min_hz > 0.0 && o.steady_rhythm_min_hz < o.max_rhythm_hz,
+            "0 < f < max_rhythm_hz",
+        )?;
+        fraction("operator.swing_gain", o.swing_gain)?;
+        fraction("operator.radial_gain", o.radial_gain)?;
+        check(
+            "operator.press_range_n",
+            o.press_range_n[0],
+            o.press_range_n[0] >= 0.0
+                && o.press_range_n[1] > o.press_range_n[0]
+                && o.press_range_n[1] <= 3.3,
+            "0 ≤ min < max ≤ 3.3 N",
+        )?;
+        check(
+            "operator.initial_press_n",
+            o.initial_press_n,
+            (o.press_range_n[0]..=o.press_range_n[1]).contains(&o.initial_press_n),
+            "within press_range_n",
+        )?;
+        check(
+            "operator.press_step_n",
+            o.press_step_n,
+            (0.0..=0.5).contains(&o.press_step_n),
+            "0–0.5 N",
+        )?;
+        check(
+            "operator.intended_erase_time_s",
+            o.intended_erase_time_s,
+            o.intended_erase_time_s > 0.0,
+            "> 0 s",
+        )?;
+        check(
+            "operator.hand_noise_m",
+            o.hand_noise_m,
+            (0.0..=0.01).contains(&o.hand_noise_m),
+            "0–0.01 m",
+        )?;
+        check(
+            "operator.target_turn_margin_rad",
+            o.target_turn_margin_rad,
+            (0.0..=0.3).contains(&o.target_turn_margin_rad),
+            "0–0.3 rad",
+        )
+    }
+}

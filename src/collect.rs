@@ -1,0 +1,271 @@
+//! `simbench collect`: demonstrations by the simulated operator under four-channel
+//! bilateral control, written as a Parquet dataset (paper §III-A).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
+
+use anyhow::Context;
+use control::JointState;
+use policies::dataset::{
+    ColumnSpec, DatasetWriter, Episode, EpisodeEntry, Manifest, FORMAT, FORMAT_VERSION,
+};
+use sim::{tasks, CollectPlan, DeviceParams, EraseParams, Operator, OperatorParams};
+
+use crate::rigloop::BilateralLoop;
+
+/// The columns of an episode, with units and meanings.
+pub fn schema() -> Vec<ColumnSpec> {
+    let mut cols = vec![col("time_s", "s", "simulated time")];
+    for arm in ["master", "slave"] {
+        for j in 1..=3 {
+            cols.push(col(
+                &format!("{arm}_theta{j}_rad"),
+                "rad",
+                &format!("{arm} joint {j} angle response θ (encoder)"),
+            ));
+        }
+        for j in 1..=3 {
+            cols.push(col(
+                &format!("{arm}_omega{j}_rad_s"),
+                "rad/s",
+                &format!("{arm} joint {j} velocity θ̇ (pseudo-derivative)"),
+            ));
+        }
+        for j in 1..=3 {
+            cols.push(col(
+                &format!("{arm}_tau{j}_nm"),
+                "N·m",
+                &format!("{arm} joint {j} reaction torque τ_res (RFOB)"),
+            ));
+        }
+        for j in 1..=3 {
+            cols.push(col(
+                &format!("{arm}_torque_ref{j}_nm"),
+                "N·m",
+                &format!("{arm} joint {j} motor torque command (eq. 1 + DOB, saturated)"),
+            ));
+        }
+    }
+    for a in ["x", "y", "z"] {
+        cols.push(col(&format!("hand_force_{a}_n"), "N", "operator's hand force on the master's stylus (world frame; privileged, not a policy input)"));
+    }
+    for a in ["x", "y", "z"] {
+        cols.push(col(
+            &format!("contact_force_{a}_n"),
+            "N",
+            "paper's force on the eraser (slave base frame; privileged)",
+        ));
+    }
+    cols.push(col(
+        "erased_fraction",
+        "-",
+        "erased fraction of the working area (privileged)",
+    ));
+    cols
+}
+
+fn col(name: &str, unit: &str, description: &str) -> ColumnSpec {
+    ColumnSpec {
+        name: name.to_owned(),
+        unit: unit.to_owned(),
+        description: description.to_owned(),
+    }
+}
+
+/// One demonstration to record.
+#[derive(Debug, Clone, Copy)]
+pub struct EpisodeSpec {
+    /// Index in the plan (names the file).
+    pub index: usize,
+    /// Metronome frequency [Hz].
+    pub freq_hz: f64,
+    /// Paper height [m].
+    pub height_m: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Length [s].
+    pub duration_s: f64,
+}
+
+/// Runs one demonstration; returns its columns and manifest entry.
+pub fn demonstrate(
+    device: &DeviceParams,
+    erase: &EraseParams,
+    operator: &OperatorParams,
+    spec: EpisodeSpec,
+) -> anyhow::Result<(Episode, EpisodeEntry)> {
+    let mut params = erase.clone();
+    params.paper_height_m = spec.height_m;
+    let rig = tasks::eraser_rig(device.clone(), &params, spec.seed)?;
+    let mut person = Operator::new(operator.clone(), spec.freq_hz, &rig, spec.seed);
+    let mut lp = BilateralLoop::new(rig);
+    let names: Vec<String> = schema().into_iter().map(|c| c.name).collect();
+    let mut ep = Episode::with_columns(&names);
+    let ticks = (spec.duration_s / control::CONTROL_PERIOD_S).round() as usize;
+    let mut row = Vec::with_capacity(names.len());
+    for _ in 0..ticks {
+        person.act(&mut lp.rig);
+        let tick = lp.tick()?;
+        row.clear();
+        row.push(lp.rig.time_s());
+        for (state, torque) in [
+            (tick.response.master, tick.torque_nm.master),
+            (tick.response.slave, tick.torque_nm.slave),
+        ] {
+            push_state(&mut row, &state);
+            row.extend_from_slice(&torque);
+        }
+        row.extend_from_slice(&person.hand_force_n());
+        row.extend_from_slice(&lp.rig.env_force_n());
+        row.push(lp.rig.env().erased_fraction());
+        ep.push_row(&row);
+    }
+    let theta_s1 = ep.column("slave_theta1_rad").unwrap_or(&[]);
+    // label the strokes, not the first 2 s in which the person settles and starts
+    let skip = (2.0 / control::CONTROL_PERIOD_S) as usize;
+    let label = control::peak_frequency_hz(
+        theta_s1.get(skip..).unwrap_or(&[]),
+        1.0 / control::CONTROL_PERIOD_S,
+    )
+    .context("the slave did not move: no frequency label")?;
+    let metrics = lp.rig.env().metrics();
+    let mut extra = BTreeMap::new();
+    extra.insert(
+        "erased_fraction".to_owned(),
+        serde_json::json!(metrics.erased_fraction),
+    );
+    extra.insert(
+        "left_work_area".to_owned(),
+        serde_json::json!(metrics.left_work_area),
+    );
+    extra.insert("success".to_owned(), serde_json::json!(metrics.success));
+    extra.insert(
+        "mean_normal_force_n".to_owned(),
+        serde_json::json!(metrics.mean_normal_force_n),
+    );
+    extra.insert(
+        "final_press_n".to_owned(),
+        serde_json::json!(person.press_n()),
+    );
+    Ok((
+        ep,
+        EpisodeEntry {
+            file: format!("episode_{:03}.parquet", spec.index),
+            rows: ticks,
+            freq_cmd_hz: spec.freq_hz,
+            height_m: spec.height_m,
+            seed: spec.seed,
+            label_freq_hz: label,
+            extra,
+        },
+    ))
+}
+
+fn push_state(row: &mut Vec<f64>, s: &JointState) {
+    row.extend_from_slice(&s.theta_rad);
+    row.extend_from_slice(&s.omega_rad_s);
+    row.extend_from_slice(&s.torque_nm);
+}
+
+/// The episodes of a plan, in file order (frequency-major at each height).
+pub fn episodes(plan: &CollectPlan) -> Vec<EpisodeSpec> {
+    let mut out = Vec::new();
+    for &h in &plan.heights_m {
+        for &f in &plan.freqs_hz {
+            let index = out.len();
+            out.push(EpisodeSpec {
+                index,
+                freq_hz: f,
+                height_m: h,
+                seed: plan.seed + index as u64,
+                duration_s: plan.duration_s,
+            });
+        }
+    }
+    out
+}
+
+/// Records every episode of `plan` into `out`, `jobs` at a time, with a progress bar.
+pub fn collect(
+    plan: &CollectPlan,
+    device: &DeviceParams,
+    out: &Path,
+    force: bool,
+    jobs: usize,
+    progress: bool,
+) -> anyhow::Result<Manifest> {
+    let erase = plan
+        .erase
+        .clone()
+        .context("the plan's erase scenario was not loaded")?;
+    let manifest = Manifest {
+        format: FORMAT.to_owned(),
+        format_version: FORMAT_VERSION,
+        software_version: format!("simbench {}", env!("CARGO_PKG_VERSION")),
+        sample_rate_hz: 1.0 / control::CONTROL_PERIOD_S,
+        schema: schema(),
+        scenario: serde_json::json!({ "plan": plan, "erase": erase, "device": device_summary(device) }),
+        episodes: Vec::new(),
+    };
+    let mut writer = DatasetWriter::create(out, manifest, force)?;
+    let specs = episodes(plan);
+    let bar = if progress {
+        indicatif::ProgressBar::new(specs.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "collect {bar:30} {pos}/{len} episodes  {elapsed_precise} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel();
+    let result = std::thread::scope(|scope| -> anyhow::Result<()> {
+        for _ in 0..jobs.max(1).min(specs.len()) {
+            let tx = tx.clone();
+            let (next, specs, erase) = (&next, &specs, &erase);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(spec) = specs.get(i) else { break };
+                let r = demonstrate(device, erase, &plan.operator, *spec).with_context(|| {
+                    format!(
+                        "episode {} ({} Hz, {} cm)",
+                        spec.index,
+                        spec.freq_hz,
+                        100.0 * spec.height_m
+                    )
+                });
+                if tx.send(r).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        // the main thread writes, so each finished episode lands before the next
+        for r in rx {
+            let (ep, entry) = r?;
+            writer.add(&ep, entry)?;
+            bar.inc(1);
+        }
+        Ok(())
+    });
+    bar.finish_and_clear();
+    if let Err(e) = result {
+        // stop the other workers quickly: they see no more specs
+        next.store(specs.len(), Ordering::Relaxed);
+        return Err(e);
+    }
+    Ok(writer.manifest().clone())
+}
+
+fn device_summary(d: &DeviceParams) -> serde_json::Value {
+    serde_json::json!({
+        "torque_limit_nm": d.motor.torque_limit_nm,
+        "actuation_delay_ticks": d.motor.actuation_delay_ticks,
+        "encoder_counts_per_rev": d.encoder.counts_per_rev,
+    })
+}

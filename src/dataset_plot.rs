@@ -1,0 +1,121 @@
+//! `simbench plot dataset DIR`: the demonstrations' θ_s1 and τ_s1 for each frequency at
+//! one height (the paper's Figs. 4–5), and the statistics behind them.
+
+use std::path::Path;
+
+use anyhow::Context;
+use policies::dataset::{Episode, Manifest};
+use serde::Serialize;
+
+use crate::plot::{line_plot, Series};
+
+/// One episode's stroke statistics (after the first 2 s).
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeStats {
+    /// Metronome frequency [Hz].
+    pub freq_cmd_hz: f64,
+    /// Frequency label [Hz].
+    pub label_freq_hz: f64,
+    /// Paper height [m].
+    pub height_m: f64,
+    /// Half the 2–98 % range of θ_s1 [rad].
+    pub theta1_amplitude_rad: f64,
+    /// RMS of τ_s1 [N·m].
+    pub tau1_rms_nm: f64,
+    /// Half the 2–98 % range of τ_s1 [N·m].
+    pub tau1_amplitude_nm: f64,
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn half_range(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    0.5 * (percentile(&v, 0.98) - percentile(&v, 0.02))
+}
+
+/// Statistics of every episode in the dataset at `dir`.
+pub fn stats(dir: &Path) -> anyhow::Result<Vec<EpisodeStats>> {
+    let manifest = Manifest::load(dir)?;
+    let skip = (2.0 * manifest.sample_rate_hz) as usize;
+    let mut out = Vec::new();
+    for e in &manifest.episodes {
+        let ep = Episode::read(&dir.join(&e.file))?;
+        let col = |name: &str| -> anyhow::Result<Vec<f64>> {
+            let c = ep
+                .column(name)
+                .with_context(|| format!("{}: no column `{name}`", e.file))?;
+            Ok(c.get(skip..).unwrap_or(&[]).to_vec())
+        };
+        let (theta, tau) = (col("slave_theta1_rad")?, col("slave_tau1_nm")?);
+        let rms = (tau.iter().map(|t| t * t).sum::<f64>() / tau.len().max(1) as f64).sqrt();
+        out.push(EpisodeStats {
+            freq_cmd_hz: e.freq_cmd_hz,
+            label_freq_hz: e.label_freq_hz,
+            height_m: e.height_m,
+            theta1_amplitude_rad: half_range(&theta),
+            tau1_rms_nm: rms,
+            tau1_amplitude_nm: half_range(&tau),
+        });
+    }
+    Ok(out)
+}
+
+/// Draws θ_s1(t) and τ_s1(t) of each frequency at `height_m` (4 s windows from t = 3 s)
+/// into `out/theta_s1.{png,svg}` and `out/tau_s1.{png,svg}`.
+pub fn plot(dir: &Path, height_m: f64, out: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let manifest = Manifest::load(dir)?;
+    let chosen: Vec<_> = manifest
+        .episodes
+        .iter()
+        .filter(|e| (e.height_m - height_m).abs() < 5e-4)
+        .collect();
+    anyhow::ensure!(
+        !chosen.is_empty(),
+        "no episode at {:.1} cm in {}",
+        100.0 * height_m,
+        dir.display()
+    );
+    let rate = manifest.sample_rate_hz;
+    let (from, to) = ((3.0 * rate) as usize, (7.0 * rate) as usize);
+    let mut theta = Vec::new();
+    let mut tau = Vec::new();
+    let mut labels = Vec::new();
+    for e in &chosen {
+        let ep = Episode::read(&dir.join(&e.file))?;
+        let pick = |name: &str| -> Vec<(f64, f64)> {
+            let t = ep.column("time_s").unwrap_or(&[]);
+            let v = ep.column(name).unwrap_or(&[]);
+            (from..to.min(t.len()).min(v.len()))
+                .step_by(5)
+                .map(|k| (t[k], v[k]))
+                .collect()
+        };
+        theta.push(pick("slave_theta1_rad"));
+        tau.push(pick("slave_tau1_nm"));
+        labels.push(format!("{:.2} Hz", e.label_freq_hz));
+    }
+    let series = |data: &[Vec<(f64, f64)>]| -> Vec<(String, Vec<(f64, f64)>)> {
+        labels.iter().cloned().zip(data.iter().cloned()).collect()
+    };
+    let mut written = Vec::new();
+    for (name, data, y) in [
+        ("theta_s1", series(&theta), "θs1 [rad]"),
+        ("tau_s1", series(&tau), "τs1 [N·m]"),
+    ] {
+        let s: Vec<Series<'_>> = data.iter().map(|(l, xy)| Series { label: l, xy }).collect();
+        let (png, svg) = (
+            out.join(format!("{name}.png")),
+            out.join(format!("{name}.svg")),
+        );
+        let title = format!("demonstrations at {:.1} cm: {y}", 100.0 * height_m);
+        line_plot(&s, &title, "time [s]", y, &png, &svg)?;
+        written.push(png);
+    }
+    Ok(written)
+}

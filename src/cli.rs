@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, collect, dataset_plot, plot, task, teleop};
+use crate::{bench, bode, collect, dataset_plot, plot, replay, task, teleop};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -42,11 +42,39 @@ enum Command {
     Slice(TaskArgs),
     /// Demonstrations by the simulated operator under bilateral control, as a Parquet dataset.
     Collect(CollectArgs),
+    /// The preliminary experiment (§IV-B): replay a fast demonstration's master vs slave responses.
+    Replay(ReplayArgs),
     /// Figures of a dataset or a run.
     Plot {
         #[command(subcommand)]
         what: PlotCommand,
     },
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct ReplayArgs {
+    /// Demonstration frequency [Hz].
+    #[arg(long, visible_alias = "freq-hz", default_value_t = 2.17)]
+    freq: f64,
+    /// Paper height [cm].
+    #[arg(long, default_value_t = 5.6)]
+    height: f64,
+    /// Collection plan whose operator and environment are used.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Directory for the figures.
+    #[arg(long, default_value = "out/replay")]
+    out: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Device file.
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -225,6 +253,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plot {
             what: PlotCommand::Dataset(args),
         } => run_plot_dataset(args),
+        Command::Replay(args) => run_replay(args),
     }
 }
 
@@ -363,6 +392,65 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
             r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
         ))
     }
+}
+
+fn run_replay(args: ReplayArgs) -> anyhow::Result<()> {
+    if !(args.freq > 0.0 && args.freq <= sim::MAX_FREQ_HZ) {
+        bail!(
+            "--freq {}: expected a frequency in (0, {}] Hz",
+            args.freq,
+            sim::MAX_FREQ_HZ
+        );
+    }
+    let (lo, hi) = sim::PAPER_HEIGHT_RANGE_M;
+    if !(args.height >= 100.0 * lo && args.height <= 100.0 * hi) {
+        bail!(
+            "--height {}: expected a height of {:.0}–{:.0} cm above the desk",
+            args.height,
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
+    let path = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| task::scenarios_dir().join("collect.toml"));
+    let plan = sim::CollectPlan::load(&path)?;
+    let device = sim::DeviceParams::load(&args.device)?;
+    prepare_out_dir(&args.out)?;
+    let r = replay::run(
+        &plan,
+        &device,
+        args.freq,
+        args.height / 100.0,
+        args.seed,
+        &args.out,
+    )?;
+    if args.json {
+        return emit(&format!("{}\n", serde_json::to_string_pretty(&r)?));
+    }
+    let row = |name: &str, c: &replay::ReplayComparison| {
+        format!(
+            "  {name:<38} amplitude ×{:.3}, lag {:+.1}°, erased {:.0} %\n",
+            c.amplitude_ratio,
+            c.phase_lag_deg,
+            100.0 * c.erased_fraction
+        )
+    };
+    let mut text = format!(
+        "demonstration: {:.2} Hz command, label {:.3} Hz, {:.1} cm\n",
+        r.freq_cmd_hz, r.label_freq_hz, r.height_cm
+    );
+    text += &format!(
+        "  {:<38} amplitude ×{:.3}, lead {:+.1}°\n",
+        "master θm1 vs slave θs1 in the demo",
+        r.master_vs_slave.amplitude_ratio,
+        -r.master_vs_slave.phase_lag_deg
+    );
+    text += &row("(a) master responses as commands", &r.master_replay);
+    text += &row("(b) slave responses as commands", &r.slave_replay);
+    text += &format!("plots: {}\n", args.out.display());
+    emit(&text)
 }
 
 fn run_plot_dataset(args: PlotDatasetArgs) -> anyhow::Result<()> {

@@ -11,6 +11,7 @@ mod cli;
 mod collect;
 mod dataset_plot;
 mod plot;
+mod replay;
 mod rigloop;
 mod task;
 mod teleop;

@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod bode;
+mod collect;
 mod tasks;
 mod teleop;
 mod util;

@@ -1,0 +1,227 @@
+use policies::dataset::{Episode, Manifest};
+
+use crate::util::{assert_clean_error, json, simbench, temp_dir};
+
+fn collect(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["collect", "--out", dir.to_str().expect("utf8")];
+    args.extend_from_slice(extra);
+    simbench(&args)
+}
+
+#[test]
+fn a_small_collection_writes_readable_labelled_episodes_deterministically() {
+    let root = temp_dir("collect-small");
+    let (a, b) = (root.join("a"), root.join("b"));
+    let spec = [
+        "--freqs",
+        "0.85,1.47",
+        "--heights",
+        "4.7",
+        "--duration-s",
+        "6",
+        "--seed",
+        "3",
+    ];
+    for dir in [&a, &b] {
+        let out = collect(dir, &spec);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let m = Manifest::load(&a).expect("manifest");
+    assert_eq!(m.episodes.len(), 2);
+    assert_eq!(m.sample_rate_hz, 1000.0);
+    assert!(m
+        .schema
+        .iter()
+        .any(|c| c.name == "slave_theta1_rad" && c.unit == "rad"));
+    for e in &m.episodes {
+        let ep = Episode::read(&a.join(&e.file)).expect("episode");
+        assert_eq!(ep.rows(), 6000);
+        assert_eq!(ep.names.len(), m.schema.len());
+        // the label is the FFT peak of θ_s1: the person kept the metronome's beat
+        assert!(
+            (e.label_freq_hz / e.freq_cmd_hz - 1.0).abs() < 0.03,
+            "{} Hz labelled {}",
+            e.freq_cmd_hz,
+            e.label_freq_hz
+        );
+        assert_eq!((e.height_m * 1000.0).round(), 47.0);
+        // same seed, same data, bit for bit
+        assert_eq!(Episode::read(&b.join(&e.file)).expect("episode b"), ep);
+    }
+    // an existing dataset is kept unless --force
+    let before = std::fs::read(a.join("episode_000.parquet")).expect("file");
+    assert_clean_error(&collect(&a, &spec), "--force");
+    assert_eq!(
+        std::fs::read(a.join("episode_000.parquet")).expect("file"),
+        before
+    );
+    let forced = collect(
+        &a,
+        &[
+            "--freqs",
+            "1.1",
+            "--heights",
+            "5.6",
+            "--duration-s",
+            "3",
+            "--force",
+        ],
+    );
+    assert!(forced.status.success());
+    assert_eq!(Manifest::load(&a).expect("manifest").episodes.len(), 1);
+}
+
+#[test]
+fn pandas_reads_the_dataset_without_our_code() {
+    let have_pyarrow = std::process::Command::new("python3")
+        .args(["-c", "import pyarrow, pandas"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !have_pyarrow {
+        assert!(
+            std::env::var_os("SIMBENCH_REQUIRE_PYARROW").is_none(),
+            "pyarrow is required here (.ci/run installs it)"
+        );
+        eprintln!("skipped: python3 with pyarrow and pandas is not installed");
+        return;
+    }
+    let dir = temp_dir("collect-pandas").join("d");
+    assert!(collect(
+        &dir,
+        &["--freqs", "1.22", "--heights", "5.6", "--duration-s", "3"]
+    )
+    .status
+    .success());
+    let script = format!(
+        "import json, pandas as pd\nm = json.load(open('{d}/manifest.json'))\ne = m['episodes'][0]\n\
+         df = pd.read_parquet('{d}/' + e['file'])\nassert len(df) == e['rows'] == 3000, len(df)\n\
+         assert list(df.columns) == [c['name'] for c in m['schema']]\n\
+         print(round(float(df['time_s'].iloc[-1]), 3), round(float(df['slave_theta1_rad'].abs().max()), 3))\n",
+        d = dir.display()
+    );
+    let out = std::process::Command::new("python3")
+        .args(["-c", &script])
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut it = text
+        .split_whitespace()
+        .map(|x| x.parse::<f64>().expect("number"));
+    assert_eq!(it.next(), Some(3.0));
+    assert!(it.next().expect("amplitude") > 0.1, "the slave stroked");
+}
+
+#[test]
+fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
+    // the paper's set: 7 frequencies × 3 heights × 15 s (about 2 s of wall time)
+    let dir = temp_dir("collect-default").join("d");
+    let out = collect(&dir, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m = Manifest::load(&dir).expect("manifest");
+    assert_eq!(m.episodes.len(), 21);
+    for e in &m.episodes {
+        assert!(
+            (e.label_freq_hz / e.freq_cmd_hz - 1.0).abs() < 0.03,
+            "{} Hz labelled {}",
+            e.freq_cmd_hz,
+            e.label_freq_hz
+        );
+        assert_eq!(
+            e.extra["success"], true,
+            "demonstration {} failed: {:?}",
+            e.file, e.extra
+        );
+    }
+    let stats = json(&simbench(&[
+        "plot",
+        "dataset",
+        dir.to_str().expect("utf8"),
+        "--json",
+    ]));
+    let at = |h: f64| -> Vec<&serde_json::Value> {
+        stats
+            .as_array()
+            .expect("array")
+            .iter()
+            .filter(|s| (s["height_m"].as_f64().expect("h") - h).abs() < 1e-6)
+            .collect()
+    };
+    // Fig. 4: the slave's stroke amplitude is almost the same at every frequency
+    let amps: Vec<f64> = at(0.056)
+        .iter()
+        .map(|s| s["theta1_amplitude_rad"].as_f64().expect("amp"))
+        .collect();
+    let (lo, hi) = amps
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &a| (l.min(a), h.max(a)));
+    assert!(hi / lo < 1.15, "θs1 amplitudes at 5.6 cm: {amps:?}");
+    // Fig. 5, in part: the slowest strokes need more torque than the next ones (the
+    // person presses harder and the Stribeck dip); see README for the fast end
+    let tau: Vec<f64> = at(0.056)
+        .iter()
+        .map(|s| s["tau1_amplitude_nm"].as_f64().expect("tau"))
+        .collect();
+    assert!(
+        tau[0] > tau[1],
+        "τs1 amplitude at 0.61 Hz {} vs 0.85 Hz {}",
+        tau[0],
+        tau[1]
+    );
+    assert!(dir.join("plots/theta_s1.png").exists() && dir.join("plots/tau_s1.png").exists());
+}
+
+#[test]
+fn collect_rejects_bad_input_with_one_line() {
+    let dir = temp_dir("collect-bad").join("d");
+    assert_clean_error(&collect(&dir, &["--freqs", "1.2,0"]), "--freqs");
+    assert_clean_error(&collect(&dir, &["--freqs", "-1"]), "-1");
+    assert_clean_error(&collect(&dir, &["--heights", "12"]), "12 cm");
+    assert_clean_error(
+        &collect(
+            std::path::Path::new("/proc/simbench-cannot-write"),
+            &["--duration-s", "1"],
+        ),
+        "/proc/simbench-cannot-write",
+    );
+    assert!(!dir.exists(), "nothing written for rejected input");
+}
+
+#[test]
+fn replaying_master_responses_reproduces_the_demonstration_and_slave_responses_fall_short() {
+    let out = temp_dir("replay");
+    let v = json(&simbench(&[
+        "replay",
+        "--json",
+        "--out",
+        out.to_str().expect("utf8"),
+    ]));
+    let a = &v["master_replay"];
+    let b = &v["slave_replay"];
+    let (ra, la) = (
+        a["amplitude_ratio"].as_f64().expect("ratio"),
+        a["phase_lag_deg"].as_f64().expect("lag"),
+    );
+    let (rb, lb) = (
+        b["amplitude_ratio"].as_f64().expect("ratio"),
+        b["phase_lag_deg"].as_f64().expect("lag"),
+    );
+    assert!(
+        (ra - 1.0).abs() < 0.03 && la.abs() < 3.0,
+        "(a) ×{ra}, {la}°"
+    );
+    assert!(rb < 0.9 && lb > 20.0, "(b) ×{rb}, {lb}°");
+    assert!(out.join("replay_theta_s1.png").exists() && out.join("replay_tau_s1.png").exists());
+}

@@ -71,6 +71,14 @@ fn scripted(
     ))
 }
 
+fn reach_of(g: &kinematics::Geometry) -> ArmReach {
+    ArmReach {
+        shoulder_height_m: g.shoulder_height_m,
+        upper_arm_m: g.upper_arm_m,
+        tool_m: g.tool_m,
+    }
+}
+
 /// One erasing trial's report.
 #[derive(Debug, Clone, Serialize)]
 pub struct EraseReport {
@@ -127,11 +135,7 @@ pub fn run(
     match scenario {
         Scenario::Erase { erase, .. } => {
             let rig = tasks::eraser_rig(device.clone(), erase, seed)?;
-            let reach = ArmReach {
-                shoulder_height_m: rig.arms().slave.geometry.shoulder_height_m,
-                upper_arm_m: rig.arms().slave.geometry.upper_arm_m,
-                tool_m: rig.arms().slave.geometry.tool_m,
-            };
+            let reach = reach_of(&rig.arms().slave.geometry);
             let mut driver: Box<dyn Policy> = match policy {
                 PolicyChoice::Scripted => Box::new(scripted(
                     &reach,
@@ -154,12 +158,7 @@ pub fn run(
         }
         Scenario::Slice { slice, .. } => {
             let rig = tasks::slicer_rig(device.clone(), slice, seed)?;
-            let g = rig.arms().slave.geometry;
-            let reach = ArmReach {
-                shoulder_height_m: g.shoulder_height_m,
-                upper_arm_m: g.upper_arm_m,
-                tool_m: g.tool_m,
-            };
+            let reach = reach_of(&rig.arms().slave.geometry);
             let mut driver: Box<dyn Policy> = match policy {
                 PolicyChoice::Scripted => {
                     Box::new(scripted(&reach, slice.nominal_shoulder_rad, freq, script)?)

@@ -70,10 +70,7 @@ pub const MAX_FREQ_HZ: f64 = 3.0;
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = read(path)?;
         let bad = |message: String| SimError::Scenario {
             path: path.to_owned(),
             message,
@@ -105,17 +102,7 @@ impl Scenario {
                 )))
             }
         };
-        scenario.validate().map_err(|e| match e {
-            SimError::OutOfRange {
-                name,
-                value,
-                expected,
-            } => SimError::Scenario {
-                path: path.to_owned(),
-                message: format!("`{name}` = {value} is out of range: expected {expected}"),
-            },
-            other => other,
-        })?;
+        scenario.validate().map_err(|e| in_file(path, e))?;
         Ok(scenario)
     }
 
@@ -305,6 +292,28 @@ impl Scenario {
     }
 }
 
+fn read(path: &Path) -> Result<String, SimError> {
+    std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Names the file in a validation error.
+fn in_file(path: &Path, e: SimError) -> SimError {
+    match e {
+        SimError::OutOfRange {
+            name,
+            value,
+            expected,
+        } => SimError::Scenario {
+            path: path.to_owned(),
+            message: format!("`{name}` = {value} is out of range: expected {expected}"),
+        },
+        other => other,
+    }
+}
+
 fn check(name: &'static str, value: f64, ok: bool, expected: &'static str) -> Result<(), SimError> {
     if ok && value.is_finite() {
         Ok(())
@@ -395,10 +404,7 @@ pub struct CollectPlan {
 impl CollectPlan {
     /// Reads a plan and the erasing scenario it names, and validates both.
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = read(path)?;
         let bad = |message: String| SimError::Scenario {
             path: path.to_owned(),
             message,
@@ -421,16 +427,7 @@ impl CollectPlan {
                 )))
             }
         }
-        plan.validate().map_err(|e| match e {
-            SimError::OutOfRange {
-                name,
-                value,
-                expected,
-            } => bad(format!(
-                "`{name}` = {value} is out of range: expected {expected}"
-            )),
-            other => other,
-        })?;
+        plan.validate().map_err(|e| in_file(path, e))?;
         Ok(plan)
     }
 

@@ -36,6 +36,7 @@ pub fn bilateral_loop(device: &DeviceParams, duration_s: f64) -> anyhow::Result<
         let t = k as f64 * control::CONTROL_PERIOD_S;
         lp.rig
             .set_hand_force_n([0.0, 0.8 * (std::f64::consts::TAU * 1.2 * t).sin(), 0.0]);
+        crate::interrupt::check()?;
         lp.tick()?;
     }
     let wall_s = start.elapsed().as_secs_f64();

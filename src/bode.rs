@@ -82,6 +82,7 @@ fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow:
         };
         cmd.theta_rad[cfg.joint] += cfg.amplitude_rad * (w * t).sin();
         cmd.omega_rad_s[cfg.joint] = cfg.amplitude_rad * w * (w * t).cos();
+        crate::interrupt::check()?;
         let res = lp.tick(&cmd)?;
         if k >= settle_ticks {
             let y = res.slave.theta_rad[cfg.joint] - cfg.pose_rad[cfg.joint];
@@ -100,6 +101,24 @@ fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow:
         gain_db: 20.0 * re.hypot(im).log10(),
         phase_deg: im.atan2(re).to_degrees(),
     })
+}
+
+/// Logs the measured response to a recording: gain and phase on a `freq_index` timeline.
+pub fn record(
+    rec: &crate::record::Recorder,
+    cfg: &BodeConfig,
+    result: &BodeResult,
+) -> anyhow::Result<()> {
+    rec.describe("run/config", "simbench bode", &serde_json::to_value(cfg)?)?;
+    for (i, p) in result.points.iter().enumerate() {
+        rec.stream().set_time_sequence("freq_index", i as i64);
+        rec.scalar("bode/freq_hz", p.freq_hz)?;
+        rec.scalar("bode/gain_db", p.gain_db)?;
+        rec.scalar("bode/phase_deg", p.phase_deg)?;
+    }
+    rec.describe("run/result", "result", &serde_json::to_value(result)?)?;
+    rec.flush();
+    Ok(())
 }
 
 /// First frequency where the gain falls through −3 dB, interpolated in log-frequency.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, collect, dataset_plot, plot, replay, task, teleop};
+use crate::{bench, bode, collect, dataset_plot, plot, record, replay, task, teleop};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -54,6 +54,8 @@ enum Command {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct ReplayArgs {
+    #[command(flatten)]
+    rec: RecordArgs,
     /// Demonstration frequency [Hz].
     #[arg(long, visible_alias = "freq-hz", default_value_t = 2.17)]
     freq: f64,
@@ -101,6 +103,8 @@ struct PlotDatasetArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct CollectArgs {
+    #[command(flatten)]
+    rec: RecordArgs,
     /// Collection plan. Default: scenarios/collect.toml (7 frequencies × 3 heights × 15 s).
     #[arg(long)]
     scenario: Option<PathBuf>,
@@ -133,6 +137,8 @@ struct CollectArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct TaskArgs {
+    #[command(flatten)]
+    rec: RecordArgs,
     /// Scenario file. Default: scenarios/erase.toml or scenarios/slice.toml.
     #[arg(long)]
     scenario: Option<PathBuf>,
@@ -168,6 +174,8 @@ struct TaskArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct BodeArgs {
+    #[command(flatten)]
+    rec: RecordArgs,
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
@@ -206,6 +214,8 @@ struct BodeArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct TeleopArgs {
+    #[command(flatten)]
+    rec: RecordArgs,
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
@@ -235,6 +245,27 @@ struct BenchArgs {
     /// Print the result as JSON on stdout.
     #[arg(long)]
     json: bool,
+}
+
+/// `--record` and `--record-hz`, shared by every command that runs the rig.
+#[derive(Debug, Clone, Args)]
+struct RecordArgs {
+    /// Write a Rerun recording of the run to this .rrd file (open it with `rerun FILE`).
+    #[arg(long, value_name = "PATH.rrd")]
+    record: Option<PathBuf>,
+    /// Samples per simulated second in the recording.
+    #[arg(long, default_value_t = record::DEFAULT_RECORD_HZ)]
+    record_hz: f64,
+}
+
+impl RecordArgs {
+    /// Opens the recording before anything runs, so a bad path fails first.
+    fn open(&self, app: &'static str) -> anyhow::Result<Option<record::Recorder>> {
+        self.record
+            .as_deref()
+            .map(|p| record::Recorder::create(p, app, self.record_hz))
+            .transpose()
+    }
 }
 
 fn default_jobs() -> usize {
@@ -316,7 +347,12 @@ fn run_bode(args: BodeArgs) -> anyhow::Result<()> {
     let cfg = bode_config(&args)?;
     let device = sim::DeviceParams::load(&args.device)?;
     prepare_out_dir(&args.out)?;
+    let rec = args.rec.open("simbench_bode")?;
     let result = bode::run_sim(&cfg, &device, args.jobs)?;
+    if let Some(r) = &rec {
+        bode::record(r, &cfg, &result)?;
+        r.finish();
+    }
     let title = format!(
         "θs{j}res / θs{j}cmd, free motion, amplitude {:.2} rad",
         cfg.amplitude_rad,
@@ -363,7 +399,9 @@ fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
         );
     }
     let device = sim::DeviceParams::load(&args.device)?;
+    let rec = args.rec.open("simbench_teleop")?;
     let report = teleop::run(
+        rec.as_ref(),
         &device,
         &teleop::TeleopConfig {
             hand_amplitude_m: args.hand_amplitude_m,
@@ -418,6 +456,7 @@ fn run_replay(args: ReplayArgs) -> anyhow::Result<()> {
     let plan = sim::CollectPlan::load(&path)?;
     let device = sim::DeviceParams::load(&args.device)?;
     prepare_out_dir(&args.out)?;
+    let rec = args.rec.open("simbench_replay")?;
     let r = replay::run(
         &plan,
         &device,
@@ -425,6 +464,7 @@ fn run_replay(args: ReplayArgs) -> anyhow::Result<()> {
         args.height / 100.0,
         args.seed,
         &args.out,
+        rec.as_ref(),
     )?;
     if args.json {
         return emit(&format!("{}\n", serde_json::to_string_pretty(&r)?));
@@ -524,7 +564,16 @@ fn run_collect(args: CollectArgs) -> anyhow::Result<()> {
     let device = sim::DeviceParams::load(&args.device)?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let start = std::time::Instant::now();
-    let manifest = collect::collect(&plan, &device, &args.out, args.force, args.jobs, progress)?;
+    let rec = args.rec.open("simbench_collect")?;
+    let manifest = collect::collect(
+        &plan,
+        &device,
+        &args.out,
+        args.force,
+        args.jobs,
+        progress,
+        rec.as_ref(),
+    )?;
     let mut text = format!(
         "{} episodes in {} ({:.1} s wall)\n{:>8} {:>8} {:>10} {:>8} {:>9} {:>8}\n",
         manifest.episodes.len(),
@@ -557,7 +606,7 @@ fn run_collect(args: CollectArgs) -> anyhow::Result<()> {
     emit(&text)
 }
 
-fn run_task(task: &str, args: TaskArgs) -> anyhow::Result<()> {
+fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()> {
     let path = args
         .scenario
         .clone()
@@ -611,7 +660,16 @@ fn run_task(task: &str, args: TaskArgs) -> anyhow::Result<()> {
         amplitude_rad: args.script_amplitude_rad,
         press_force_n: args.script_press_n,
     };
-    let report = task::run(&scenario, &device, policy, script, args.seed)?;
+    let rec = args.rec.open(if task == "erase" {
+        "simbench_erase"
+    } else {
+        "simbench_slice"
+    })?;
+    let report = task::run(&scenario, &device, policy, script, args.seed, rec.as_ref())?;
+    if let Some(r) = &rec {
+        r.describe("run/result", "result", &serde_json::to_value(&report)?)?;
+        r.finish();
+    }
     if args.json {
         emit(&format!("{}\n", serde_json::to_string_pretty(&report)?))
     } else {

@@ -13,7 +13,10 @@ use policies::dataset::{
 };
 use sim::{tasks, CollectPlan, DeviceParams, EraseParams, Operator, OperatorParams};
 
-use crate::rigloop::BilateralLoop;
+use crate::{
+    record::{self, Recorder, Scene},
+    rigloop::BilateralLoop,
+};
 
 /// The columns of an episode, with units and meanings.
 pub fn schema() -> Vec<ColumnSpec> {
@@ -95,17 +98,22 @@ pub fn demonstrate(
     erase: &EraseParams,
     operator: &OperatorParams,
     spec: EpisodeSpec,
+    rec: Option<(&Recorder, &str)>,
 ) -> anyhow::Result<(Episode, EpisodeEntry)> {
     let mut params = erase.clone();
     params.paper_height_m = spec.height_m;
     let rig = tasks::eraser_rig(device.clone(), &params, spec.seed)?;
     let mut person = Operator::new(operator.clone(), spec.freq_hz, &rig, spec.seed);
+    if let Some((r, prefix)) = rec {
+        rig.env().log_static(r, prefix, rig.arms().slave.base_m)?;
+    }
     let mut lp = BilateralLoop::new(rig);
     let names: Vec<String> = schema().into_iter().map(|c| c.name).collect();
     let mut ep = Episode::with_columns(&names);
     let ticks = (spec.duration_s / control::CONTROL_PERIOD_S).round() as usize;
     let mut row = Vec::with_capacity(names.len());
     for _ in 0..ticks {
+        crate::interrupt::check()?;
         person.act(&mut lp.rig);
         let tick = lp.tick()?;
         row.clear();
@@ -121,6 +129,19 @@ pub fn demonstrate(
         row.extend_from_slice(&lp.rig.env_force_n());
         row.push(lp.rig.env().erased_fraction());
         ep.push_row(&row);
+        if let Some((r, prefix)) = rec {
+            let command = control::bilateral_commands(&tick.response).slave;
+            record::log_tick(r, prefix, &lp.rig, &tick.response, Some(&command))?;
+            if r.due(lp.rig.tick()) {
+                let h = person.hand_force_n();
+                r.scalar(&format!("{prefix}plots/operator/press_n"), person.press_n())?;
+                r.scalar(
+                    &format!("{prefix}plots/operator/swing_rad"),
+                    person.swing_rad(),
+                )?;
+                r.scalar(&format!("{prefix}plots/operator/hand_force_y_n"), h[1])?;
+            }
+        }
     }
     let theta_s1 = ep.column("slave_theta1_rad").unwrap_or(&[]);
     // label the strokes, not the first 2 s in which the person settles and starts
@@ -195,6 +216,7 @@ pub fn collect(
     force: bool,
     jobs: usize,
     progress: bool,
+    rec: Option<&Recorder>,
 ) -> anyhow::Result<Manifest> {
     let erase = plan
         .erase
@@ -231,7 +253,15 @@ pub fn collect(
             scope.spawn(move || loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(spec) = specs.get(i) else { break };
-                let r = demonstrate(device, erase, &plan.operator, *spec).with_context(|| {
+                let prefix = format!("episode_{:03}/", spec.index);
+                let r = demonstrate(
+                    device,
+                    erase,
+                    &plan.operator,
+                    *spec,
+                    rec.map(|r| (r, prefix.as_str())),
+                )
+                .with_context(|| {
                     format!(
                         "episode {} ({} Hz, {} cm)",
                         spec.index,
@@ -254,6 +284,14 @@ pub fn collect(
         Ok(())
     });
     bar.finish_and_clear();
+    if let Some(r) = rec {
+        r.describe(
+            "run/result",
+            "simbench collect",
+            &serde_json::to_value(writer.manifest())?,
+        )?;
+        r.finish();
+    }
     if let Err(e) = result {
         // stop the other workers quickly: they see no more specs
         next.store(specs.len(), Ordering::Relaxed);

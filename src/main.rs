@@ -10,7 +10,9 @@ mod bode;
 mod cli;
 mod collect;
 mod dataset_plot;
+mod interrupt;
 mod plot;
+mod record;
 mod replay;
 mod rigloop;
 mod task;
@@ -18,6 +20,7 @@ mod teleop;
 mod trial;
 
 fn main() -> ExitCode {
+    interrupt::install();
     let args = match cli::Cli::try_parse() {
         Ok(args) => args,
         Err(err) if !err.use_stderr() => {

@@ -10,7 +10,11 @@ use control::JointState;
 use serde::Serialize;
 use sim::{tasks, CollectPlan, DeviceParams};
 
-use crate::{collect, plot, rigloop::SlaveLoop};
+use crate::{
+    collect, plot,
+    record::{self, Recorder, Scene},
+    rigloop::SlaveLoop,
+};
 
 /// How a replay compares with the original slave response (fundamental of θ_s1).
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -83,6 +87,7 @@ pub fn run(
     height_m: f64,
     seed: u64,
     out: &Path,
+    rec: Option<&Recorder>,
 ) -> anyhow::Result<ReplayReport> {
     let erase = plan
         .erase
@@ -95,7 +100,13 @@ pub fn run(
         seed,
         duration_s: plan.duration_s,
     };
-    let (demo, entry) = collect::demonstrate(device, &erase, &plan.operator, spec)?;
+    let (demo, entry) = collect::demonstrate(
+        device,
+        &erase,
+        &plan.operator,
+        spec,
+        rec.map(|r| (r, "demo/")),
+    )?;
     let col = |name: &str| {
         demo.column(name)
             .map(<[f64]>::to_vec)
@@ -129,22 +140,32 @@ pub fn run(
     params.paper_height_m = height_m;
     // the replays run on a fresh rig with another seed (another power-on: the encoders'
     // phase differs), so agreement is not bit-for-bit determinism
-    let replay =
-        |commands: &dyn Fn(usize) -> JointState| -> anyhow::Result<(Vec<JointState>, f64)> {
-            let rig = tasks::eraser_rig(device.clone(), &params, seed.wrapping_add(1))?;
-            let mut lp = SlaveLoop::new(rig)?;
-            let mut out = Vec::with_capacity(master.len());
-            for k in 0..master.len() {
-                out.push(lp.tick(&commands(k))?.slave);
+    let replay = |prefix: &str,
+                  commands: &dyn Fn(usize) -> JointState|
+     -> anyhow::Result<(Vec<JointState>, f64)> {
+        let rig = tasks::eraser_rig(device.clone(), &params, seed.wrapping_add(1))?;
+        if let Some(r) = rec {
+            rig.env().log_static(r, prefix, rig.arms().slave.base_m)?;
+        }
+        let mut lp = SlaveLoop::new(rig)?;
+        let mut out = Vec::with_capacity(master.len());
+        for k in 0..master.len() {
+            crate::interrupt::check()?;
+            let command = commands(k);
+            let response = lp.tick(&command)?;
+            if let Some(r) = rec {
+                record::log_tick(r, prefix, &lp.rig, &response, Some(&command))?;
             }
-            Ok((out, lp.rig.env().erased_fraction()))
-        };
+            out.push(response.slave);
+        }
+        Ok((out, lp.rig.env().erased_fraction()))
+    };
     // (a) θ_cmd = θ_m, τ_cmd = −τ_m; (b) θ_cmd = θ_s, τ_cmd = τ_s
-    let (from_master, erased_a) = replay(&|k| JointState {
+    let (from_master, erased_a) = replay("replay_master/", &|k| JointState {
         torque_nm: master[k].torque_nm.map(|t| -t),
         ..master[k]
     })?;
-    let (from_slave, erased_b) = replay(&|k| slave[k])?;
+    let (from_slave, erased_b) = replay("replay_slave/", &|k| slave[k])?;
     let th = |v: &[JointState]| v.iter().map(|s| s.theta_rad[0]).collect::<Vec<_>>();
     let tau = |v: &[JointState]| v.iter().map(|s| s.torque_nm[0]).collect::<Vec<_>>();
     let skip = (3.0 / control::CONTROL_PERIOD_S) as usize;
@@ -202,6 +223,14 @@ pub fn run(
             &out.join(format!("{name}.png")),
             &out.join(format!("{name}.svg")),
         )?;
+    }
+    if let Some(r) = rec {
+        r.describe(
+            "run/result",
+            "simbench replay",
+            &serde_json::to_value(&report)?,
+        )?;
+        r.finish();
     }
     Ok(report)
 }

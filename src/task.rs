@@ -7,6 +7,7 @@ use policies::{Policy, ScriptedStroke};
 use serde::Serialize;
 use sim::{kinematics, tasks, ArmReach, DeviceParams, EraseMetrics, Scenario, SliceMetrics};
 
+use crate::record::{self, Recorder, Scene};
 use crate::trial::{self, MotionSummary};
 
 /// Where the shipped scenarios live.
@@ -130,7 +131,15 @@ pub fn run(
     policy: PolicyChoice,
     script: ScriptParams,
     seed: u64,
+    rec: Option<&Recorder>,
 ) -> anyhow::Result<TaskReport> {
+    if let Some(r) = rec {
+        r.describe(
+            "run/config",
+            &format!("simbench {} (seed {seed})", scenario.task()),
+            &serde_json::to_value(scenario)?,
+        )?;
+    }
     let (freq, duration) = (scenario.freq_hz(), scenario.duration_s());
     match scenario {
         Scenario::Erase { erase, .. } => {
@@ -144,7 +153,7 @@ pub fn run(
                     script,
                 )?),
             };
-            let (rig, log) = trial::run(rig, driver.as_mut(), freq, duration, |_, _| {})?;
+            let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
             Ok(TaskReport::Erase(EraseReport {
                 task: "erase",
                 policy: format!("{policy:?}").to_lowercase(),
@@ -164,7 +173,7 @@ pub fn run(
                     Box::new(scripted(&reach, slice.nominal_shoulder_rad, freq, script)?)
                 }
             };
-            let (rig, log) = trial::run(rig, driver.as_mut(), freq, duration, |_, _| {})?;
+            let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
             Ok(TaskReport::Slice(SliceReport {
                 task: "slice",
                 policy: format!("{policy:?}").to_lowercase(),
@@ -176,6 +185,35 @@ pub fn run(
             }))
         }
     }
+}
+
+/// A trial, logged to `rec` if given.
+fn run_recorded<E: sim::Environment + Scene>(
+    rig: sim::SimRig<E>,
+    policy: &mut dyn Policy,
+    freq: f64,
+    duration: f64,
+    rec: Option<&Recorder>,
+) -> anyhow::Result<(sim::SimRig<E>, trial::TrialLog)> {
+    if let Some(r) = rec {
+        rig.env().log_static(r, "", rig.arms().slave.base_m)?;
+    }
+    trial::run(
+        rig,
+        policy,
+        freq,
+        duration,
+        |rig, response, command| match rec {
+            Some(r) => {
+                record::log_tick(r, "", rig, response, Some(command))?;
+                if r.due(rig.tick()) {
+                    r.scalar("plots/freq_cmd_hz", freq)?;
+                }
+                Ok(())
+            }
+            None => Ok(()),
+        },
+    )
 }
 
 /// Either task's report.

@@ -9,7 +9,11 @@ use control::Pair;
 use serde::Serialize;
 use sim::{kinematics, DeviceParams, SimRig, Wall};
 
-use crate::{cli::TASK_POSE_RAD, rigloop::BilateralLoop};
+use crate::{
+    cli::TASK_POSE_RAD,
+    record::{self, Recorder},
+    rigloop::BilateralLoop,
+};
 
 /// Hand impedance at the stylus [N/m]: human arm end-point stiffness is 200–800 N/m in
 /// relaxed postures (Mussa-Ivaldi, Hogan & Bizzi 1985); the low end for a light grip.
@@ -70,18 +74,35 @@ pub struct TeleopReport {
 }
 
 /// Runs both phases.
-pub fn run(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<TeleopReport> {
-    Ok(TeleopReport {
-        free: free_motion(device, cfg)?,
-        wall: wall_contact(device, cfg)?,
-    })
+pub fn run(
+    rec: Option<&Recorder>,
+    device: &DeviceParams,
+    cfg: &TeleopConfig,
+) -> anyhow::Result<TeleopReport> {
+    let report = TeleopReport {
+        free: free_motion(rec, device, cfg)?,
+        wall: wall_contact(rec, device, cfg)?,
+    };
+    if let Some(r) = rec {
+        r.describe(
+            "run/result",
+            "simbench teleop",
+            &serde_json::to_value(&report)?,
+        )?;
+        r.finish();
+    }
+    Ok(report)
 }
 
 fn ramp(t: f64, rise_s: f64) -> f64 {
     (t / rise_s).clamp(0.0, 1.0)
 }
 
-fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<FreeMotion> {
+fn free_motion(
+    rec: Option<&Recorder>,
+    device: &DeviceParams,
+    cfg: &TeleopConfig,
+) -> anyhow::Result<FreeMotion> {
     let rig = SimRig::new(
         device.clone(),
         Pair {
@@ -116,7 +137,11 @@ fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Free
         });
         max_force = max_force.max(force.iter().map(|f| f * f).sum::<f64>().sqrt());
         lp.rig.set_hand_force_n(force);
-        lp.tick()?;
+        crate::interrupt::check()?;
+        let tick = lp.tick()?;
+        if let Some(r) = rec {
+            record::log_tick(r, "free/", &lp.rig, &tick.response, None)?;
+        }
         if t >= 0.5 {
             let th = lp.rig.true_angles_rad();
             for j in 0..3 {
@@ -134,7 +159,11 @@ fn free_motion(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Free
     })
 }
 
-fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<WallContact> {
+fn wall_contact(
+    rec: Option<&Recorder>,
+    device: &DeviceParams,
+    cfg: &TeleopConfig,
+) -> anyhow::Result<WallContact> {
     let mut rig = SimRig::new(
         device.clone(),
         Pair {
@@ -162,7 +191,11 @@ fn wall_contact(device: &DeviceParams, cfg: &TeleopConfig) -> anyhow::Result<Wal
         let t = k as f64 * dt;
         lp.rig
             .set_hand_force_n([cfg.press_force_n * ramp(t, push_s), 0.0, 0.0]);
+        crate::interrupt::check()?;
         let tick = lp.tick()?;
+        if let Some(r) = rec {
+            record::log_tick(r, "wall/", &lp.rig, &tick.response, None)?;
+        }
         if t >= push_s + settle_s {
             let f = lp.rig.tool_contact_force_n();
             let th = lp.rig.true_angles_rad().slave;

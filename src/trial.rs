@@ -67,7 +67,7 @@ pub fn run<E: Environment>(
     policy: &mut dyn Policy,
     freq_cmd_hz: f64,
     duration_s: f64,
-    mut on_tick: impl FnMut(&SimRig<E>, f64),
+    mut on_tick: impl FnMut(&SimRig<E>, &Pair<JointState>, &JointState) -> anyhow::Result<()>,
 ) -> anyhow::Result<(SimRig<E>, TrialLog)> {
     let mut lp = SlaveLoop::new(rig)?;
     let ticks = (duration_s / control::CONTROL_PERIOD_S).round() as usize;
@@ -88,13 +88,14 @@ pub fn run<E: Environment>(
             });
             command = slave_command(&prediction);
         }
+        crate::interrupt::check()?;
         response = lp.tick(&command)?;
         let t = lp.rig.time_s();
         log.time_s.push(t);
         log.slave.push(response.slave);
         log.command.push(command);
         log.env_force_n.push(lp.rig.env_force_n());
-        on_tick(&lp.rig, t);
+        on_tick(&lp.rig, &response, &command)?;
     }
     Ok((lp.rig, log))
 }

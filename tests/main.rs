@@ -3,6 +3,7 @@
 mod bad_input;
 mod bode;
 mod collect;
+mod record;
 mod tasks;
 mod teleop;
 mod util;

@@ -1,0 +1,355 @@
+//! Rerun recordings (`--record PATH.rrd`) of every command that runs the rig: a
+//! timeline of simulated time and ticks, the 3-D scene (both arms from the Rapier bodies,
+//! the desk, paper, graphite line or slicer, contact force), the joints' time series, and
+//! the run's configuration and metrics as a text document and properties.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use control::{JointState, Pair};
+use rerun::RecordingStream;
+use sim::{Environment, Eraser, SimRig, Slicer};
+
+/// Default logging rate [Hz]: smooth to scrub, small on disk.
+pub const DEFAULT_RECORD_HZ: f64 = 50.0;
+
+/// A recording being written.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    rec: RecordingStream,
+    every_ticks: u64,
+    path: PathBuf,
+}
+
+impl Recorder {
+    /// Opens `path` for writing (fails at once, before any simulation, if it cannot be
+    /// created) and logs at most `record_hz` samples per simulated second.
+    pub fn create(path: &Path, app: &'static str, record_hz: f64) -> anyhow::Result<Self> {
+        anyhow::ensure!(
+            record_hz > 0.0 && record_hz <= 1000.0,
+            "--record-hz {record_hz}: expected a rate in (0, 1000] Hz"
+        );
+        anyhow::ensure!(
+            path.extension().is_some_and(|e| e == "rrd"),
+            "--record {}: expected a file name ending in .rrd",
+            path.display()
+        );
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| {
+                format!(
+                    "--record {}: cannot create {}",
+                    path.display(),
+                    dir.display()
+                )
+            })?;
+        }
+        // probe: rerun's file sink opens the file lazily on another thread
+        std::fs::File::create(path)
+            .with_context(|| format!("--record {}: cannot write the recording", path.display()))?;
+        let rec = rerun::RecordingStreamBuilder::new(app)
+            .save(path)
+            .with_context(|| format!("--record {}: cannot write the recording", path.display()))?;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let every_ticks = ((1.0 / record_hz) / control::CONTROL_PERIOD_S)
+            .round()
+            .max(1.0) as u64;
+        Ok(Self {
+            rec,
+            every_ticks,
+            path: path.to_owned(),
+        })
+    }
+
+    /// Whether tick `tick` is one to log.
+    pub fn due(&self, tick: u64) -> bool {
+        tick % self.every_ticks == 0
+    }
+
+    /// Sets the timelines (`sim_time`, `tick`) for what this thread logs next.
+    pub fn at(&self, tick: u64) {
+        self.rec.set_time_sequence("tick", tick as i64);
+        self.rec
+            .set_duration_secs("sim_time", tick as f64 * control::CONTROL_PERIOD_S);
+    }
+
+    /// Logs the run's configuration or results as a Markdown document at `entity`, and
+    /// each top-level field of `json` as a recording property.
+    pub fn describe(
+        &self,
+        entity: &str,
+        title: &str,
+        json: &serde_json::Value,
+    ) -> anyhow::Result<()> {
+        let pretty = serde_json::to_string_pretty(json)?;
+        self.rec.log_static(
+            entity,
+            &rerun::TextDocument::from_markdown(format!("# {title}\n\n```json\n{pretty}\n```\n")),
+        )?;
+        if let Some(map) = json.as_object() {
+            for (k, v) in map {
+                let text = match v {
+                    serde_json::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                };
+                self.rec.send_property(
+                    format!("{entity}/{k}").replace('/', "_"),
+                    &rerun::TextDocument::new(text),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Logs a scalar time series point.
+    pub fn scalar(&self, entity: &str, value: f64) -> anyhow::Result<()> {
+        self.rec.log(entity, &rerun::Scalars::new([value]))?;
+        Ok(())
+    }
+
+    /// Logs one arm's response (and command) as time series under `plots/{arm}/`.
+    pub fn joints(
+        &self,
+        prefix: &str,
+        arm: &str,
+        response: &JointState,
+        command: Option<&JointState>,
+    ) -> anyhow::Result<()> {
+        for j in 0..3 {
+            self.scalar(
+                &format!("{prefix}plots/{arm}/theta{}_rad", j + 1),
+                response.theta_rad[j],
+            )?;
+            self.scalar(
+                &format!("{prefix}plots/{arm}/omega{}_rad_s", j + 1),
+                response.omega_rad_s[j],
+            )?;
+            self.scalar(
+                &format!("{prefix}plots/{arm}/tau{}_nm", j + 1),
+                response.torque_nm[j],
+            )?;
+            if let Some(c) = command {
+                self.scalar(
+                    &format!("{prefix}plots/{arm}/theta{}_cmd_rad", j + 1),
+                    c.theta_rad[j],
+                )?;
+                self.scalar(
+                    &format!("{prefix}plots/{arm}/tau{}_cmd_nm", j + 1),
+                    c.torque_nm[j],
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Logs both arms' links (from the Rapier bodies) and joint frames under `world/`.
+    pub fn arms<E: Environment>(&self, prefix: &str, rig: &SimRig<E>) -> anyhow::Result<()> {
+        let world = rig.world();
+        for (name, arm) in [("master", &rig.arms().master), ("slave", &rig.arms().slave)] {
+            let mut strip = vec![arm.base_m.map(|x| x as f32)];
+            for (link, body) in [
+                ("turret", arm.turret),
+                ("upper_arm", arm.upper_arm),
+                ("forearm", arm.forearm),
+            ] {
+                if let Some(rb) = world.bodies.get(body) {
+                    let p = rb.translation();
+                    let q = rb.rotation();
+                    self.rec.log(
+                        format!("{prefix}world/{name}/world_from_{link}"),
+                        &rerun::Transform3D::from_translation_rotation(
+                            [p.x, p.y, p.z],
+                            rerun::Quaternion::from_xyzw([q.x, q.y, q.z, q.w]),
+                        ),
+                    )?;
+                    strip.push([p.x, p.y, p.z]);
+                }
+            }
+            strip.push(arm.tool_position_world_m(world).map(|x| x as f32));
+            let color = if name == "slave" {
+                [230, 120, 30]
+            } else {
+                [60, 120, 220]
+            };
+            self.rec.log(
+                format!("{prefix}world/{name}/links"),
+                &rerun::LineStrips3D::new([strip.clone()])
+                    .with_radii([0.004])
+                    .with_colors([color]),
+            )?;
+            self.rec.log(
+                format!("{prefix}world/{name}/joints"),
+                &rerun::Points3D::new(strip).with_radii([0.006]),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Logs the force of the environment on the slave's tool as an arrow (1 N ↦ 5 cm).
+    pub fn contact<E: Environment>(&self, prefix: &str, rig: &SimRig<E>) -> anyhow::Result<()> {
+        let tool = rig
+            .arms()
+            .slave
+            .tool_position_world_m(rig.world())
+            .map(|x| x as f32);
+        let f = rig.env_force_n().map(|x| 0.05 * x as f32);
+        self.rec.log(
+            format!("{prefix}world/slave/contact_force"),
+            &rerun::Arrows3D::from_vectors([f])
+                .with_origins([tool])
+                .with_colors([[220, 40, 40]]),
+        )?;
+        Ok(())
+    }
+
+    /// Flushes the file (it is also finished when the last clone drops).
+    pub fn flush(&self) {
+        let _ = self.rec.flush_blocking();
+    }
+
+    /// Flushes and tells where the recording is and how big it is, on stderr.
+    pub fn finish(&self) {
+        self.flush();
+        let size = std::fs::metadata(&self.path).map_or(0, |m| m.len());
+        eprintln!(
+            "recording: {} ({:.1} MB; open with `rerun {}`)",
+            self.path.display(),
+            size as f64 / 1e6,
+            self.path.display()
+        );
+    }
+
+    /// The stream (for callers that log their own entities).
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+}
+
+/// What an environment shows in a recording.
+pub trait Scene {
+    /// Geometry that does not move, logged once.
+    fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()>;
+    /// What changes (the graphite, the cut), logged at the recording rate.
+    fn log_dynamic(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()>;
+}
+
+impl Scene for () {
+    fn log_static(&self, _: &Recorder, _: &str, _: [f64; 3]) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn log_dynamic(&self, _: &Recorder, _: &str, _: [f64; 3]) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+fn desk(rec: &Recorder, prefix: &str) -> anyhow::Result<()> {
+    rec.stream().log_static(
+        format!("{prefix}world/desk"),
+        &rerun::Boxes3D::from_centers_and_half_sizes([[0.15, 0.3, -0.005]], [[0.35, 0.55, 0.005]])
+            .with_colors([[150, 120, 90]]),
+    )?;
+    Ok(())
+}
+
+impl Scene for Eraser {
+    fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()> {
+        desk(rec, prefix)?;
+        let p = self.params();
+        let h = p.paper_height_m as f32;
+        let [hx, hy] = p.plate_half_size_m.map(|x| x as f32);
+        let c = [
+            self.line_radius_m() as f32 + base_m[0] as f32,
+            base_m[1] as f32,
+            0.5 * h,
+        ];
+        rec.stream().log_static(
+            format!("{prefix}world/paper"),
+            &rerun::Boxes3D::from_centers_and_half_sizes([c], [[hx, hy, 0.5 * h]])
+                .with_colors([[245, 245, 240]]),
+        )?;
+        Ok(())
+    }
+
+    fn log_dynamic(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()> {
+        let z = (self.params().paper_height_m + 1e-4) as f32;
+        let (mut pts, mut colors) = (Vec::new(), Vec::new());
+        for (x, y, g, in_area) in self.cells() {
+            pts.push([(x + base_m[0]) as f32, (y + base_m[1]) as f32, z]);
+            let shade = (255.0 * (1.0 - g)).round() as u8;
+            colors.push(if in_area {
+                [shade, shade, shade]
+            } else {
+                [shade, shade, (shade as u16 + 40).min(255) as u8]
+            });
+        }
+        rec.stream().log(
+            format!("{prefix}world/paper/graphite"),
+            &rerun::Points3D::new(pts)
+                .with_colors(colors)
+                .with_radii([0.0005]),
+        )?;
+        rec.scalar(
+            &format!("{prefix}plots/erased_fraction"),
+            self.erased_fraction(),
+        )?;
+        rec.scalar(
+            &format!("{prefix}plots/normal_force_n"),
+            self.normal_force_n(),
+        )
+    }
+}
+
+impl Scene for Slicer {
+    fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()> {
+        desk(rec, prefix)?;
+        let p = self.params();
+        let h = p.surface_height_m as f32;
+        let [hx, hy] = p.surface_half_size_m.map(|x| x as f32);
+        let cx = 0.24 + base_m[0] as f32;
+        rec.stream().log_static(
+            format!("{prefix}world/slicer"),
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                [[cx, base_m[1] as f32, 0.5 * h]],
+                [[hx, hy, 0.5 * h]],
+            )
+            .with_colors([[200, 200, 210]]),
+        )?;
+        let y = (p.blade_y_m + base_m[1]) as f32;
+        rec.stream().log_static(
+            format!("{prefix}world/slicer/blade"),
+            &rerun::LineStrips3D::new([[[cx - hx, y, h + 1e-3], [cx + hx, y, h + 1e-3]]])
+                .with_radii([0.001])
+                .with_colors([[40, 40, 40]]),
+        )?;
+        Ok(())
+    }
+
+    fn log_dynamic(&self, rec: &Recorder, prefix: &str, _base_m: [f64; 3]) -> anyhow::Result<()> {
+        let m = self.metrics();
+        rec.scalar(&format!("{prefix}plots/slices"), f64::from(m.slices))?;
+        rec.scalar(&format!("{prefix}plots/stalls"), f64::from(m.stalls))?;
+        rec.scalar(
+            &format!("{prefix}plots/blade_force_n"),
+            self.blade_force_n(),
+        )
+    }
+}
+
+/// Logs one tick of a rig with both arms' responses (and the slave's command).
+pub fn log_tick<E: Environment + Scene>(
+    rec: &Recorder,
+    prefix: &str,
+    rig: &SimRig<E>,
+    response: &Pair<JointState>,
+    slave_command: Option<&JointState>,
+) -> anyhow::Result<()> {
+    let tick = rig.tick();
+    if !rec.due(tick) {
+        return Ok(());
+    }
+    rec.at(tick);
+    rec.arms(prefix, rig)?;
+    rec.contact(prefix, rig)?;
+    rec.joints(prefix, "master", &response.master, None)?;
+    rec.joints(prefix, "slave", &response.slave, slave_command)?;
+    rig.env().log_dynamic(rec, prefix, rig.arms().slave.base_m)
+}

@@ -106,7 +106,8 @@ impl Recorder {
         Ok(())
     }
 
-    /// Logs one arm's response (and command) as time series under `plots/{arm}/`.
+    /// Logs one arm's response (and command) as time series under `plots/{arm}/`, one
+    /// entity per quantity with the three joints as its series.
     pub fn joints(
         &self,
         prefix: &str,
@@ -114,29 +115,19 @@ impl Recorder {
         response: &JointState,
         command: Option<&JointState>,
     ) -> anyhow::Result<()> {
-        for j in 0..3 {
-            self.scalar(
-                &format!("{prefix}plots/{arm}/theta{}_rad", j + 1),
-                response.theta_rad[j],
+        let series = |name: &str, v: &[f64; 3]| -> anyhow::Result<()> {
+            self.rec.log(
+                format!("{prefix}plots/{arm}/{name}"),
+                &rerun::Scalars::new(*v),
             )?;
-            self.scalar(
-                &format!("{prefix}plots/{arm}/omega{}_rad_s", j + 1),
-                response.omega_rad_s[j],
-            )?;
-            self.scalar(
-                &format!("{prefix}plots/{arm}/tau{}_nm", j + 1),
-                response.torque_nm[j],
-            )?;
-            if let Some(c) = command {
-                self.scalar(
-                    &format!("{prefix}plots/{arm}/theta{}_cmd_rad", j + 1),
-                    c.theta_rad[j],
-                )?;
-                self.scalar(
-                    &format!("{prefix}plots/{arm}/tau{}_cmd_nm", j + 1),
-                    c.torque_nm[j],
-                )?;
-            }
+            Ok(())
+        };
+        series("theta_rad", &response.theta_rad)?;
+        series("omega_rad_s", &response.omega_rad_s)?;
+        series("tau_nm", &response.torque_nm)?;
+        if let Some(c) = command {
+            series("theta_cmd_rad", &c.theta_rad)?;
+            series("tau_cmd_nm", &c.torque_nm)?;
         }
         Ok(())
     }

@@ -77,15 +77,13 @@ fn an_erase_trial_records_the_scene_and_the_series_and_rerun_reads_it() {
         "/world/master/world_from_forearm",
         "/world/paper/graphite",
         "/world/slave/contact_force",
-        "/plots/slave/theta1_rad",
+        "/plots/slave/theta_rad",
+        "/plots/slave/tau_cmd_nm",
         "/plots/erased_fraction",
         "/run/config",
     ] {
         assert!(text.contains(entity), "no `{entity}` in the recording");
     }
-    // 15 s at 50 Hz: about 750 rows of each time series
-    let rows = text.matches("/plots/slave/theta1_rad").count();
-    assert!(rows >= 1, "theta series present");
 }
 
 #[test]

@@ -221,6 +221,10 @@ pub trait Scene {
     fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()>;
     /// What changes (the graphite, the cut), logged at the recording rate.
     fn log_dynamic(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()>;
+    /// The tool on the slave (eraser, cucumber) at the tool point (world frame).
+    fn log_tool(&self, _rec: &Recorder, _prefix: &str, _tool_m: [f32; 3]) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 impl Scene for () {
@@ -256,6 +260,19 @@ impl Scene for Eraser {
             format!("{prefix}world/paper"),
             &rerun::Boxes3D::from_centers_and_half_sizes([c], [[hx, hy, 0.5 * h]])
                 .with_colors([[245, 245, 240]]),
+        )?;
+        Ok(())
+    }
+
+    fn log_tool(&self, rec: &Recorder, prefix: &str, tool_m: [f32; 3]) -> anyhow::Result<()> {
+        let [a, b] = self.params().footprint_m.map(|x| 0.5 * x as f32);
+        rec.stream().log(
+            format!("{prefix}world/slave/eraser"),
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                [[tool_m[0], tool_m[1], tool_m[2] + 0.01]],
+                [[a, b, 0.01]],
+            )
+            .with_colors([[230, 90, 140]]),
         )?;
         Ok(())
     }
@@ -314,6 +331,18 @@ impl Scene for Slicer {
         Ok(())
     }
 
+    fn log_tool(&self, rec: &Recorder, prefix: &str, tool_m: [f32; 3]) -> anyhow::Result<()> {
+        let r = self.params().cucumber_radius_m as f32;
+        let l = self.params().cucumber_length_m as f32;
+        rec.stream().log(
+            format!("{prefix}world/slave/cucumber"),
+            &rerun::Cylinders3D::from_lengths_and_radii([l], [r])
+                .with_centers([[tool_m[0], tool_m[1], tool_m[2] + 0.5 * l]])
+                .with_colors([[80, 160, 60]]),
+        )?;
+        Ok(())
+    }
+
     fn log_dynamic(&self, rec: &Recorder, prefix: &str, _base_m: [f64; 3]) -> anyhow::Result<()> {
         let m = self.metrics();
         rec.scalar(&format!("{prefix}plots/slices"), f64::from(m.slices))?;
@@ -340,6 +369,12 @@ pub fn log_tick<E: Environment + Scene>(
     rec.at(tick);
     rec.arms(prefix, rig)?;
     rec.contact(prefix, rig)?;
+    let tool = rig
+        .arms()
+        .slave
+        .tool_position_world_m(rig.world())
+        .map(|x| x as f32);
+    rig.env().log_tool(rec, prefix, tool)?;
     rec.joints(prefix, "master", &response.master, None)?;
     rec.joints(prefix, "slave", &response.slave, slave_command)?;
     rig.env().log_dynamic(rec, prefix, rig.arms().slave.base_m)

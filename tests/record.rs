@@ -84,6 +84,23 @@ fn an_erase_trial_records_the_scene_and_the_series_and_rerun_reads_it() {
     ] {
         assert!(text.contains(entity), "no `{entity}` in the recording");
     }
+    // 15 s at the default 50 Hz: 750 rows of each time series
+    let rows: usize = text
+        .lines()
+        .filter(|l| l.contains(" - /plots/slave/theta_rad - "))
+        .filter_map(|l| {
+            l.split(" with ")
+                .nth(1)?
+                .split(' ')
+                .next()?
+                .parse::<usize>()
+                .ok()
+        })
+        .sum();
+    assert!(
+        (700..=800).contains(&rows),
+        "{rows} rows of /plots/slave/theta_rad"
+    );
 }
 
 #[test]

@@ -198,6 +198,7 @@ fn run_recorded<E: sim::Environment + Scene>(
     if let Some(r) = rec {
         rig.env().log_static(r, "", rig.arms().slave.base_m)?;
     }
+    let mut theta_s1 = Vec::new();
     trial::run(
         rig,
         policy,
@@ -206,8 +207,19 @@ fn run_recorded<E: sim::Environment + Scene>(
         |rig, response, command| match rec {
             Some(r) => {
                 record::log_tick(r, "", rig, response, Some(command))?;
+                theta_s1.push(response.slave.theta_rad[0]);
                 if r.due(rig.tick()) {
                     r.scalar("plots/freq_cmd_hz", freq)?;
+                }
+                // the measured frequency: FFT peak of θ_s1 over the last 5 s, once a second
+                let window = (MEASURE_WINDOW_S / control::CONTROL_PERIOD_S) as usize;
+                if rig.tick() % 1000 == 0 && theta_s1.len() >= window {
+                    let rate = 1.0 / control::CONTROL_PERIOD_S;
+                    if let Some(f) =
+                        control::peak_frequency_hz(&theta_s1[theta_s1.len() - window..], rate)
+                    {
+                        r.scalar("plots/measured_freq_hz", f)?;
+                    }
                 }
                 Ok(())
             }
@@ -215,6 +227,9 @@ fn run_recorded<E: sim::Environment + Scene>(
         },
     )
 }
+
+/// Window of the running frequency estimate in recordings [s].
+const MEASURE_WINDOW_S: f64 = 5.0;
 
 /// Either task's report.
 #[derive(Debug, Clone, Serialize)]

@@ -80,6 +80,7 @@ fn an_erase_trial_records_the_scene_and_the_series_and_rerun_reads_it() {
         "/plots/slave/theta_rad",
         "/plots/slave/tau_cmd_nm",
         "/plots/erased_fraction",
+        "/plots/measured_freq_hz",
         "/run/config",
     ] {
         assert!(text.contains(entity), "no `{entity}` in the recording");

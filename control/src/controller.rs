@@ -21,9 +21,6 @@ pub struct ArmController {
     disturbance_nm: [f64; NUM_JOINTS],
 }
 
-/// What [`ArmController::sense`] knows after a tick's encoder read.
-pub type SensedArm = JointState;
-
 impl ArmController {
     /// A controller at rest (zero velocity, zero applied torque).
     pub fn new(params: ControllerParams) -> Self {

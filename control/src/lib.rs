@@ -32,7 +32,7 @@ mod peak;
 mod rig;
 
 pub use bilateral::{bilateral_commands, Bilateral};
-pub use controller::{ArmController, SensedArm};
+pub use controller::ArmController;
 pub use filters::{LowPass, PseudoDerivative};
 pub use joint_state::{JointState, Pair, NUM_JOINTS};
 pub use observers::{DisturbanceObserver, ReactionForceObserver};

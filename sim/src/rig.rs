@@ -53,12 +53,6 @@ impl<E> std::fmt::Debug for SimRig<E> {
     }
 }
 
-/// Error type of [`SimRig`]'s [`Rig`] implementation: the simulation cannot fail
-/// once built.
-#[derive(Debug, Clone, Copy, thiserror::Error)]
-#[error("unreachable: the simulated rig cannot fail")]
-pub struct Infallible;
-
 impl SimRig {
     /// Builds both arms from `device` (its URDF and effects), at rest at `theta_rad`.
     pub fn new(
@@ -355,16 +349,17 @@ impl<E: Environment> SimRig<E> {
 }
 
 impl<E: Environment> Rig for SimRig<E> {
-    type Error = Infallible;
+    /// The simulated rig cannot fail once built.
+    type Error = std::convert::Infallible;
 
-    fn read_angles(&mut self) -> Result<Pair<[f64; 3]>, Infallible> {
+    fn read_angles(&mut self) -> Result<Pair<[f64; 3]>, Self::Error> {
         Ok(Pair {
             master: self.read_encoders(&self.arms.master, &self.encoder_phase_rad.master),
             slave: self.read_encoders(&self.arms.slave, &self.encoder_phase_rad.slave),
         })
     }
 
-    fn apply_torques(&mut self, torque_nm: &Pair<[f64; 3]>) -> Result<(), Infallible> {
+    fn apply_torques(&mut self, torque_nm: &Pair<[f64; 3]>) -> Result<(), Self::Error> {
         let limit = self.device.motor.torque_limit_nm;
         let saturate = |t: [f64; 3]| std::array::from_fn(|j| t[j].clamp(-limit[j], limit[j]));
         let delayed = |line: &mut VecDeque<[f64; 3]>, t: [f64; 3]| {

@@ -181,6 +181,11 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
         tau[1]
     );
     assert!(dir.join("plots/theta_s1.png").exists() && dir.join("plots/tau_s1.png").exists());
+    // the paper's training set: 15 000 ms / 20 ms × 21 trials × 20 augmentations ≈ 315 000
+    let seqs = policies::training_data::augmented_sequences(&dir).expect("training data");
+    assert_eq!(seqs.len(), 21 * 20);
+    let samples: usize = seqs.iter().map(|s| s.inputs.len()).sum();
+    assert_eq!(samples, 21 * 20 * 749);
 }
 
 #[test]

@@ -8,6 +8,7 @@
 //! neither backend.
 
 pub mod dataset;
+pub mod training_data;
 
 use control::JointState;
 

@@ -1,0 +1,304 @@
+//! From a demonstration dataset to training samples (paper §III-B): each 1 kHz episode
+//! is down-sampled to the policy's 50 Hz at 20 offsets (20× augmentation, after
+//! Rahmatizadeh et al. 2018); the input at step `k` is the slave's response and the
+//! frequency label, the target is the master's response one step (20 ms) later.
+//! Inputs and targets are max–min normalised to [0, 1] with statistics kept beside the
+//! model.
+
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{DatasetError, Episode, Manifest};
+
+/// Inputs per step: slave θ1..3, θ̇1..3, τ1..3 and the frequency command.
+pub const INPUTS: usize = 10;
+/// Targets per step: master θ1..3, θ̇1..3, τ1..3.
+pub const TARGETS: usize = 9;
+
+const SLAVE: [&str; 9] = [
+    "slave_theta1_rad",
+    "slave_theta2_rad",
+    "slave_theta3_rad",
+    "slave_omega1_rad_s",
+    "slave_omega2_rad_s",
+    "slave_omega3_rad_s",
+    "slave_tau1_nm",
+    "slave_tau2_nm",
+    "slave_tau3_nm",
+];
+const MASTER: [&str; 9] = [
+    "master_theta1_rad",
+    "master_theta2_rad",
+    "master_theta3_rad",
+    "master_omega1_rad_s",
+    "master_omega2_rad_s",
+    "master_omega3_rad_s",
+    "master_tau1_nm",
+    "master_tau2_nm",
+    "master_tau3_nm",
+];
+
+/// One down-sampled sequence at the policy rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sequence {
+    /// Inputs per step.
+    pub inputs: Vec<[f32; INPUTS]>,
+    /// Targets per step (the master one step later).
+    pub targets: Vec<[f32; TARGETS]>,
+}
+
+/// Why training data could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainingDataError {
+    /// The dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// The dataset has no episode.
+    #[error("{0}: the dataset has no episodes")]
+    Empty(String),
+    /// An episode lacks a column the policy needs.
+    #[error("{file}: no column `{column}` (expected a simbench demonstration dataset)")]
+    MissingColumn {
+        /// The episode file.
+        file: String,
+        /// The column.
+        column: &'static str,
+    },
+    /// The sample rate does not divide into the policy period.
+    #[error("sample rate {0} Hz: expected a multiple of the 50 Hz policy rate")]
+    Rate(f64),
+    /// A training window is longer than the shortest sequence.
+    #[error("a window of {window} steps is longer than the shortest sequence ({shortest} steps at 50 Hz)")]
+    WindowTooLong {
+        /// Requested window [steps].
+        window: usize,
+        /// Shortest sequence [steps].
+        shortest: usize,
+    },
+}
+
+/// Reads every episode of the dataset in `dir` and returns its 20× augmented 50 Hz
+/// sequences (`augmentations` offsets; the paper uses 20 = 20 ms / 1 ms).
+pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataError> {
+    let manifest = Manifest::load(dir)?;
+    if manifest.episodes.is_empty() {
+        return Err(TrainingDataError::Empty(dir.display().to_string()));
+    }
+    let stride_f = manifest.sample_rate_hz * control::POLICY_PERIOD_S;
+    let stride = stride_f.round() as usize;
+    if stride == 0 || (stride_f - stride as f64).abs() > 1e-9 {
+        return Err(TrainingDataError::Rate(manifest.sample_rate_hz));
+    }
+    let mut out = Vec::new();
+    for entry in &manifest.episodes {
+        let ep = Episode::read(&dir.join(&entry.file))?;
+        let col = |name: &'static str| {
+            ep.column(name)
+                .ok_or_else(|| TrainingDataError::MissingColumn {
+                    file: entry.file.clone(),
+                    column: name,
+                })
+        };
+        let slave: Vec<&[f64]> = SLAVE.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
+        let master: Vec<&[f64]> = MASTER.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
+        let rows = ep.rows();
+        for offset in 0..stride {
+            let steps: Vec<usize> = (offset..rows.saturating_sub(stride))
+                .step_by(stride)
+                .collect();
+            let inputs = steps
+                .iter()
+                .map(|&k| {
+                    let mut x = [0.0f32; INPUTS];
+                    for (i, c) in slave.iter().enumerate() {
+                        x[i] = c[k] as f32;
+                    }
+                    x[INPUTS - 1] = entry.label_freq_hz as f32;
+                    x
+                })
+                .collect();
+            let targets = steps
+                .iter()
+                .map(|&k| std::array::from_fn(|i| master[i][k + stride] as f32))
+                .collect();
+            out.push(Sequence { inputs, targets });
+        }
+    }
+    Ok(out)
+}
+
+/// Max–min normalisation to [0, 1], per channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MinMax {
+    /// Minimum per channel.
+    pub min: Vec<f32>,
+    /// Maximum per channel.
+    pub max: Vec<f32>,
+}
+
+impl MinMax {
+    /// Statistics of `rows`.
+    pub fn fit<const N: usize>(rows: impl IntoIterator<Item = [f32; N]>) -> Self {
+        let (mut min, mut max) = (vec![f32::MAX; N], vec![f32::MIN; N]);
+        for r in rows {
+            for i in 0..N {
+                min[i] = min[i].min(r[i]);
+                max[i] = max[i].max(r[i]);
+            }
+        }
+        Self { min, max }
+    }
+
+    fn span(&self, i: usize) -> f32 {
+        let s = self.max[i] - self.min[i];
+        if s > f32::EPSILON {
+            s
+        } else {
+            1.0
+        }
+    }
+
+    /// To [0, 1].
+    pub fn normalize<const N: usize>(&self, x: &[f32; N]) -> [f32; N] {
+        std::array::from_fn(|i| (x[i] - self.min[i]) / self.span(i))
+    }
+
+    /// Back from [0, 1].
+    pub fn denormalize<const N: usize>(&self, y: &[f32; N]) -> [f32; N] {
+        std::array::from_fn(|i| y[i] * self.span(i) + self.min[i])
+    }
+}
+
+/// Draws `batch` random windows of `window` steps: `(sequence, start)` pairs, from a
+/// seeded generator (candle's CPU RNG cannot be seeded; ours is, so training repeats).
+pub fn sample_windows(
+    sequences: &[Sequence],
+    batch: usize,
+    window: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<(usize, usize)>, TrainingDataError> {
+    let shortest = sequences.iter().map(|s| s.inputs.len()).min().unwrap_or(0);
+    if window == 0 || window > shortest {
+        return Err(TrainingDataError::WindowTooLong { window, shortest });
+    }
+    Ok((0..batch)
+        .map(|_| {
+            let s = rng.gen_range(0..sequences.len());
+            let start = rng.gen_range(0..=sequences[s].inputs.len() - window);
+            (s, start)
+        })
+        .collect())
+}
+
+/// A seeded generator for [`sample_windows`].
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{ColumnSpec, DatasetWriter, EpisodeEntry, FORMAT, FORMAT_VERSION};
+
+    /// A synthetic dataset whose master θ1 is the time itself, so "one step later" is
+    /// checkable exactly.
+    fn dataset(name: &str, rows: usize) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("simbench-td-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let names: Vec<String> = std::iter::once("time_s")
+            .chain(SLAVE.iter().copied())
+            .chain(MASTER.iter().copied())
+            .map(str::to_owned)
+            .collect();
+        let manifest = Manifest {
+            format: FORMAT.into(),
+            format_version: FORMAT_VERSION,
+            software_version: "test".into(),
+            sample_rate_hz: 1000.0,
+            schema: names
+                .iter()
+                .map(|n| ColumnSpec {
+                    name: n.clone(),
+                    unit: "-".into(),
+                    description: String::new(),
+                })
+                .collect(),
+            scenario: serde_json::Value::Null,
+            episodes: vec![],
+        };
+        let mut w = DatasetWriter::create(&dir, manifest, false).expect("create");
+        let mut ep = Episode::with_columns(&names);
+        for k in 0..rows {
+            let t = k as f64 * 1e-3;
+            let mut row = vec![t];
+            row.extend((0..9).map(|i| (t * (i + 1) as f64).sin()));
+            row.extend((0..9).map(|i| if i == 0 { t } else { -(i as f64) }));
+            ep.push_row(&row);
+        }
+        let entry = EpisodeEntry {
+            file: "episode_000.parquet".into(),
+            rows,
+            freq_cmd_hz: 1.2,
+            height_m: 0.056,
+            seed: 0,
+            label_freq_hz: 1.21,
+            extra: Default::default(),
+        };
+        w.add(&ep, entry).expect("add");
+        dir
+    }
+
+    #[test]
+    fn twenty_offsets_at_50_hz_with_the_master_one_step_later() {
+        let dir = dataset("aug", 15_000);
+        let seqs = augmented_sequences(&dir).expect("sequences");
+        assert_eq!(seqs.len(), 20, "20 offsets per episode");
+        for (offset, s) in seqs.iter().enumerate() {
+            assert_eq!(s.inputs.len(), 749, "15 s at 50 Hz minus the last step");
+            for (i, (x, y)) in s.inputs.iter().zip(&s.targets).enumerate() {
+                let k = offset + 20 * i;
+                let t_in = k as f64 * 1e-3;
+                approx::assert_relative_eq!(f64::from(x[0]), (t_in).sin(), epsilon = 1e-6);
+                approx::assert_relative_eq!(x[9], 1.21);
+                // master θ1 is the time: the target is 20 ms after the input
+                approx::assert_relative_eq!(f64::from(y[0]), t_in + 0.020, epsilon = 1e-5);
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn normalisation_round_trips_and_spans_the_unit_interval() {
+        let rows = [[1.0f32, -2.0, 5.0], [3.0, 0.0, 5.0], [2.0, -1.0, 5.0]];
+        let n = MinMax::fit(rows);
+        for r in rows {
+            let y = n.normalize(&r);
+            assert!(y.iter().all(|v| (0.0..=1.0).contains(v)), "{y:?}");
+            let back = n.denormalize(&y);
+            for i in 0..3 {
+                approx::assert_relative_eq!(back[i], r[i], epsilon = 1e-6);
+            }
+        }
+        assert_eq!(n.normalize(&[3.0, 0.0, 5.0])[..2], [1.0, 1.0]);
+    }
+
+    #[test]
+    fn windows_are_seeded_and_a_window_longer_than_the_data_is_refused() {
+        let dir = dataset("win", 8_000);
+        let seqs = augmented_sequences(&dir).expect("sequences");
+        let a = sample_windows(&seqs, 100, 300, &mut rng(7)).expect("windows");
+        let b = sample_windows(&seqs, 100, 300, &mut rng(7)).expect("windows");
+        assert_eq!(a, b);
+        assert!(a
+            .iter()
+            .all(|&(s, start)| start + 300 <= seqs[s].inputs.len()));
+        let err = sample_windows(&seqs, 1, 1000, &mut rng(7))
+            .expect_err("too long")
+            .to_string();
+        assert!(err.contains("1000") && err.contains("399"), "{err}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

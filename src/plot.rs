@@ -837,6 +837,27 @@ impl<'a> BodeFigure<'a> {
         Ok(())
     }
 
+    /// One panel's chart on the shared log-frequency axis, with the panels' margins.
+    fn panel<'b, DB: DrawingBackend>(
+        &self,
+        area: &'b DrawingArea<DB, Shift>,
+        axis: &LinearAxis,
+        y_area: u32,
+        x_area: u32,
+    ) -> Result<BodeChart<'b, DB>>
+    where
+        DB::ErrorType: 'static,
+    {
+        Ok(ChartBuilder::on(area)
+            .margin_left(10)
+            .margin_right(30)
+            .margin_top(8)
+            .margin_bottom(8)
+            .y_label_area_size(y_area)
+            .x_label_area_size(x_area)
+            .build_cartesian_2d(self.freq_axis.spec(), axis.spec())?)
+    }
+
     /// Draws the magnitude panel.
     fn draw_gain<DB: DrawingBackend>(
         &self,
@@ -848,14 +869,7 @@ impl<'a> BodeFigure<'a> {
         DB::ErrorType: 'static,
     {
         let axis = &self.gain_axis;
-        let mut chart = ChartBuilder::on(area)
-            .margin_left(10)
-            .margin_right(30)
-            .margin_top(8)
-            .margin_bottom(8)
-            .y_label_area_size(y_area)
-            .x_label_area_size(x_area)
-            .build_cartesian_2d(self.freq_axis.spec(), axis.spec())?;
+        let mut chart = self.panel(area, axis, y_area, x_area)?;
         let y_fmt = |v: &f64| axis.label(*v);
         // The frequency axis is labelled on the phase panel only.
         let x_fmt = |_: &f64| String::new();
@@ -1019,14 +1033,7 @@ impl<'a> BodeFigure<'a> {
         DB::ErrorType: 'static,
     {
         let axis = &self.phase_axis;
-        let mut chart = ChartBuilder::on(area)
-            .margin_left(10)
-            .margin_right(30)
-            .margin_top(8)
-            .margin_bottom(8)
-            .y_label_area_size(y_area)
-            .x_label_area_size(x_area)
-            .build_cartesian_2d(self.freq_axis.spec(), axis.spec())?;
+        let mut chart = self.panel(area, axis, y_area, x_area)?;
         let y_fmt = |v: &f64| axis.label(*v);
         let x_fmt = |v: &f64| format_frequency(*v);
         style_mesh(&mut chart.configure_mesh())

@@ -45,6 +45,13 @@ impl TouchArm {
         (q, qd)
     }
 
+    /// True joint angles `θ` [rad] and velocities `θ̇` [rad/s] from one read of the
+    /// multibody.
+    pub fn joint_state(&self, world: &PhysicsWorld) -> ([f64; 3], [f64; 3]) {
+        let (q, qd) = self.q_and_qdot(world);
+        (theta_from_q(&q), theta_from_q(&qd))
+    }
+
     /// True joint angles `θ` [rad] (Touch convention).
     pub fn angles_rad(&self, world: &PhysicsWorld) -> [f64; 3] {
         theta_from_q(&self.q_and_qdot(world).0)

@@ -202,15 +202,8 @@ impl<E: Environment> SimRig<E> {
     /// The slave's tool point in its base frame (the environments' coordinates), from
     /// the joint state through the arm's kinematics.
     pub fn slave_tool(&self) -> ToolState {
-        let arm = &self.arms.slave;
-        let theta = arm.angles_rad(&self.world);
-        let omega = arm.velocities_rad_s(&self.world);
-        let jac = kinematics::tool_jacobian(&arm.geometry, &theta);
-        ToolState {
-            position_m: kinematics::tool_position_m(&arm.geometry, &theta),
-            velocity_m_s: std::array::from_fn(|i| (0..3).map(|j| jac[j][i] * omega[j]).sum()),
-            yaw_rad: theta[0],
-        }
+        let (theta, omega) = self.arms.slave.joint_state(&self.world);
+        tool_state(&self.arms.slave.geometry, &theta, &omega)
     }
 
     /// The device this rig simulates.
@@ -370,7 +363,15 @@ impl<E: Environment> Rig for SimRig<E> {
             master: delayed(&mut self.delay_line.master, torque_nm.master),
             slave: delayed(&mut self.delay_line.slave, torque_nm.slave),
         };
-        let velocity = self.true_velocities_rad_s();
+        // one read of each multibody per tick: friction and the tool state use it
+        let (master_state, slave_state) = (
+            self.arms.master.joint_state(&self.world),
+            self.arms.slave.joint_state(&self.world),
+        );
+        let velocity = Pair {
+            master: master_state.1,
+            slave: slave_state.1,
+        };
         for (arm, motor, omega) in [
             (
                 &self.arms.master,
@@ -390,7 +391,7 @@ impl<E: Environment> Rig for SimRig<E> {
                 &std::array::from_fn(|j| motor[j] + friction[j]),
             );
         }
-        let tool = self.slave_tool();
+        let tool = tool_state(&self.arms.slave.geometry, &slave_state.0, &slave_state.1);
         self.env_force_n = self.env.tool_force_n(&tool, control::CONTROL_PERIOD_S);
         if self.env_force_n != [0.0; 3] {
             let base = self.arms.slave.base_m;
@@ -423,6 +424,16 @@ impl<E: Environment> Rig for SimRig<E> {
 
     fn torque_limit_nm(&self) -> [f64; 3] {
         self.device.motor.torque_limit_nm
+    }
+}
+
+/// The tool point's state (arm base frame) from the joint state, through the kinematics.
+fn tool_state(geometry: &Geometry, theta: &[f64; 3], omega: &[f64; 3]) -> ToolState {
+    let jac = kinematics::tool_jacobian(geometry, theta);
+    ToolState {
+        position_m: kinematics::tool_position_m(geometry, theta),
+        velocity_m_s: std::array::from_fn(|i| (0..3).map(|j| jac[j][i] * omega[j]).sum()),
+        yaw_rad: theta[0],
     }
 }
 

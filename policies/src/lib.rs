@@ -7,7 +7,9 @@
 //! real master (`θ_cmd = θ̂_m`, `θ̇_cmd = θ̂̇_m`, `τ_cmd = −τ̂_m`). This crate depends on
 //! neither backend.
 
+pub mod cnn_lstm;
 pub mod dataset;
+pub mod lstm;
 pub mod training_data;
 
 use control::JointState;

@@ -1,0 +1,349 @@
+//! The CNN-LSTM of the paper (Fig. 6) on Candle.
+//!
+//! Per 20 ms step the slave's response is reshaped to 3 unit channels (θ, θ̇, τ) × 3
+//! joints, as the paper reshapes it so that batch normalisation acts per physical unit.
+//! A 1-D convolution across the joints ([`CnnLstmConfig::conv_channels`] filters of
+//! [`CnnLstmConfig::kernel`] joints) with batch normalisation and ReLU extracts
+//! time-independent features (the paper expected Jacobian-like maps); the normalised
+//! frequency command is appended; [`CnnLstmConfig::layers`] LSTM layers carry time; a
+//! linear head gives the 9 normalised master values 20 ms ahead.
+//!
+//! The paper does not give kernel, hidden size or depth: the defaults (kernel 3 — every
+//! filter sees all three joints —, 50 hidden units, one layer) are the smallest network
+//! that fits the demonstrations here, and every one is configurable.
+//!
+//! Parameters follow PyTorch's names and layouts (`lstm.0.weight_ih` is `[4H, in]`, gate
+//! order i, f, g, o), so a model can be checked against, or ported from, PyTorch.
+
+use std::collections::BTreeMap;
+
+use candle_core::{DType, Device, Tensor, Var};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::lstm::{lstm_sequence, LstmState};
+use crate::training_data::{INPUTS, TARGETS};
+
+/// Slave values per step (θ, θ̇, τ of three joints).
+pub const SLAVE_VALUES: usize = 9;
+/// Unit channels of the reshaped slave response.
+pub const UNITS: usize = 3;
+/// Joints (the convolution's spatial axis).
+pub const JOINTS: usize = 3;
+/// Batch-norm ε.
+const BN_EPS: f64 = 1e-5;
+/// Running-statistics momentum of batch norm (PyTorch's default).
+const BN_MOMENTUM: f64 = 0.1;
+
+/// Shape of the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CnnLstmConfig {
+    /// Convolution filters (the paper compared 9 and 16 and chose 16).
+    pub conv_channels: usize,
+    /// Convolution width across the joints, 1–3.
+    pub kernel: usize,
+    /// LSTM hidden units per layer.
+    pub hidden: usize,
+    /// Stacked LSTM layers.
+    pub layers: usize,
+}
+
+impl Default for CnnLstmConfig {
+    fn default() -> Self {
+        Self {
+            conv_channels: 16,
+            kernel: 3,
+            hidden: 50,
+            layers: 1,
+        }
+    }
+}
+
+impl CnnLstmConfig {
+    /// Checks every field; the message names the field, its value and the range.
+    pub fn validate(&self) -> Result<(), String> {
+        let check = |name: &str, v: usize, lo: usize, hi: usize| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v}: expected {lo}..={hi}"))
+            }
+        };
+        check("conv_channels", self.conv_channels, 1, 256)?;
+        check("kernel", self.kernel, 1, JOINTS)?;
+        check("hidden", self.hidden, 1, 1024)?;
+        check("layers", self.layers, 1, 4)
+    }
+
+    /// Positions of the convolution output along the joints.
+    pub fn conv_len(&self) -> usize {
+        JOINTS + 1 - self.kernel
+    }
+
+    /// Inputs of the first LSTM layer: the flattened features and the frequency.
+    pub fn lstm_inputs(&self) -> usize {
+        self.conv_channels * self.conv_len() + (INPUTS - SLAVE_VALUES)
+    }
+
+    /// Every parameter and buffer: name, shape, whether training updates it by gradient.
+    pub fn tensor_specs(&self) -> Vec<(String, Vec<usize>, bool)> {
+        let (c, k, h) = (self.conv_channels, self.kernel, self.hidden);
+        let mut v = vec![
+            ("conv.weight".into(), vec![c, UNITS, k], true),
+            ("conv.bias".into(), vec![c], true),
+            ("bn.weight".into(), vec![c], true),
+            ("bn.bias".into(), vec![c], true),
+            ("bn.running_mean".into(), vec![c], false),
+            ("bn.running_var".into(), vec![c], false),
+        ];
+        for l in 0..self.layers {
+            let input = if l == 0 { self.lstm_inputs() } else { h };
+            v.push((format!("lstm.{l}.weight_ih"), vec![4 * h, input], true));
+            v.push((format!("lstm.{l}.weight_hh"), vec![4 * h, h], true));
+            v.push((format!("lstm.{l}.bias_ih"), vec![4 * h], true));
+            v.push((format!("lstm.{l}.bias_hh"), vec![4 * h], true));
+        }
+        v.push(("head.weight".into(), vec![TARGETS, h], true));
+        v.push(("head.bias".into(), vec![TARGETS], true));
+        v
+    }
+}
+
+/// The network: configuration and named parameters.
+#[derive(Debug)]
+pub struct CnnLstm {
+    cfg: CnnLstmConfig,
+    vars: BTreeMap<String, Var>,
+}
+
+impl CnnLstm {
+    /// A freshly initialised network, from our seeded generator (candle's CPU RNG cannot
+    /// be seeded). PyTorch's default initialisation: weights and biases uniform in
+    /// ±1/√fan_in; batch norm at identity.
+    pub fn init(cfg: CnnLstmConfig, rng: &mut ChaCha8Rng) -> candle_core::Result<Self> {
+        if let Err(e) = cfg.validate() {
+            candle_core::bail!("network configuration: {e}");
+        }
+        let mut tensors = BTreeMap::new();
+        for (name, shape, _) in cfg.tensor_specs() {
+            let n: usize = shape.iter().product();
+            let data: Vec<f32> = match name.as_str() {
+                "bn.weight" | "bn.running_var" => vec![1.0; n],
+                "bn.bias" | "bn.running_mean" => vec![0.0; n],
+                _ => {
+                    let fan_in = if name.starts_with("conv.") {
+                        (UNITS * cfg.kernel) as f32
+                    } else {
+                        cfg.hidden as f32
+                    };
+                    let bound = 1.0 / fan_in.sqrt();
+                    (0..n).map(|_| rng.gen_range(-bound..bound)).collect()
+                }
+            };
+            tensors.insert(name, Tensor::from_vec(data, shape, &Device::Cpu)?);
+        }
+        Self::from_tensors(cfg, tensors)
+    }
+
+    /// A network from named tensors, which must match [`CnnLstmConfig::tensor_specs`]
+    /// exactly (names, shapes, f32).
+    pub fn from_tensors(
+        cfg: CnnLstmConfig,
+        mut tensors: BTreeMap<String, Tensor>,
+    ) -> candle_core::Result<Self> {
+        let mut vars = BTreeMap::new();
+        for (name, shape, _) in cfg.tensor_specs() {
+            let Some(t) = tensors.remove(&name) else {
+                candle_core::bail!("missing tensor `{name}` (expected shape {shape:?})");
+            };
+            if t.dims() != shape.as_slice() {
+                candle_core::bail!(
+                    "tensor `{name}` has shape {:?}, expected {shape:?}",
+                    t.dims()
+                );
+            }
+            if t.dtype() != DType::F32 {
+                candle_core::bail!("tensor `{name}` is {:?}, expected f32", t.dtype());
+            }
+            let finite = t
+                .flatten_all()?
+                .to_vec1::<f32>()?
+                .iter()
+                .all(|x| x.is_finite());
+            if !finite {
+                candle_core::bail!("tensor `{name}` holds NaN or infinite values");
+            }
+            vars.insert(name, Var::from_tensor(&t)?);
+        }
+        if let Some(extra) = tensors.keys().next() {
+            candle_core::bail!("unexpected tensor `{extra}` for this architecture");
+        }
+        Ok(Self { cfg, vars })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &CnnLstmConfig {
+        &self.cfg
+    }
+
+    /// Every tensor by name (parameters and batch-norm buffers).
+    pub fn tensors(&self) -> BTreeMap<String, Tensor> {
+        self.vars
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+            .collect()
+    }
+
+    /// The parameters that gradients update, in name order.
+    pub fn trainable(&self) -> Vec<(String, Var)> {
+        let train: Vec<String> = self
+            .cfg
+            .tensor_specs()
+            .into_iter()
+            .filter(|s| s.2)
+            .map(|s| s.0)
+            .collect();
+        self.vars
+            .iter()
+            .filter(|(k, _)| train.contains(k))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect()
+    }
+
+    fn p(&self, name: &str) -> candle_core::Result<&Tensor> {
+        match self.vars.get(name) {
+            Some(v) => Ok(v.as_tensor()),
+            None => candle_core::bail!("no parameter `{name}`"),
+        }
+    }
+
+    /// Convolution, batch norm, ReLU and the frequency: `[N, 10] → [N, lstm_inputs]`.
+    /// In training mode batch norm uses the batch's statistics and updates its running
+    /// ones; otherwise it uses the running ones.
+    fn features(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
+        let n = x.dim(0)?;
+        let (c, k) = (self.cfg.conv_channels, self.cfg.kernel);
+        let slave = x.narrow(1, 0, SLAVE_VALUES)?.reshape((n, UNITS, JOINTS))?;
+        let freq = x.narrow(1, SLAVE_VALUES, INPUTS - SLAVE_VALUES)?;
+        let w = self.p("conv.weight")?.reshape((c, UNITS * k))?;
+        let bias = self.p("conv.bias")?;
+        let mut cols = Vec::with_capacity(self.cfg.conv_len());
+        for p in 0..self.cfg.conv_len() {
+            let patch = slave.narrow(2, p, k)?.reshape((n, UNITS * k))?;
+            cols.push(patch.matmul(&w.t()?)?.broadcast_add(bias)?);
+        }
+        let y = Tensor::stack(&cols, 2)?; // [N, C, L]
+        let (mean, var) = if train {
+            let mean = y.mean_keepdim(2)?.mean_keepdim(0)?; // [1, C, 1]
+            let centred = y.broadcast_sub(&mean)?;
+            let var = centred.sqr()?.mean_keepdim(2)?.mean_keepdim(0)?;
+            let count = (n * self.cfg.conv_len()) as f64;
+            let unbiased = (var.detach() * (count / (count - 1.0).max(1.0)))?;
+            for (name, stat) in [("bn.running_mean", mean.detach()), ("bn.running_var", unbiased)] {
+                let run = &self.vars[name];
+                let next = ((run.as_tensor() * (1.0 - BN_MOMENTUM))?
+                    + (stat.flatten_all()? * BN_MOMENTUM)?)?;
+                run.set(&next)?;
+            }
+            (mean, var)
+        } else {
+            (
+                self.p("bn.running_mean")?.reshape((1, c, 1))?,
+                self.p("bn.running_var")?.reshape((1, c, 1))?,
+            )
+        };
+        let y = y
+            .broadcast_sub(&mean)?
+            .broadcast_div(&(var + BN_EPS)?.sqrt()?)?
+            .broadcast_mul(&self.p("bn.weight")?.reshape((1, c, 1))?)?
+            .broadcast_add(&self.p("bn.bias")?.reshape((1, c, 1))?)?
+            .relu()?
+            .reshape((n, c * self.cfg.conv_len()))?;
+        Tensor::cat(&[&y, &freq], 1)
+    }
+
+    fn input_projection(&self, l: usize, x: &Tensor) -> candle_core::Result<Tensor> {
+        let bias = (self.p(&format!("lstm.{l}.bias_ih"))? + self.p(&format!("lstm.{l}.bias_hh"))?)?;
+        x.matmul(&self.p(&format!("lstm.{l}.weight_ih"))?.t()?)?
+            .broadcast_add(&bias)
+    }
+
+    fn head(&self, h: &Tensor) -> candle_core::Result<Tensor> {
+        h.matmul(&self.p("head.weight")?.t()?)?
+            .broadcast_add(self.p("head.bias")?)
+    }
+
+    /// Normalised predictions `[B, T, 9]` for normalised inputs `[B, T, 10]`, every
+    /// sequence starting from the zero state.
+    pub fn forward(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
+        let (b, t, d) = x.dims3()?;
+        if d != INPUTS {
+            candle_core::bail!("network input has {d} values per step, expected {INPUTS}");
+        }
+        let mut h = self.features(&x.reshape((b * t, d))?, train)?;
+        for l in 0..self.cfg.layers {
+            let xproj = self.input_projection(l, &h)?.reshape((b, t, ()))?;
+            let seq = lstm_sequence(&xproj, self.p(&format!("lstm.{l}.weight_hh"))?)?;
+            h = seq.reshape((b * t, self.cfg.hidden))?;
+        }
+        self.head(&h)?.reshape((b, t, TARGETS))
+    }
+
+    /// The recurrent state for step-by-step inference, with `W_hh` of each layer copied
+    /// out once.
+    pub fn stepper(&self) -> candle_core::Result<Stepper> {
+        let mut w_hh = Vec::new();
+        for l in 0..self.cfg.layers {
+            w_hh.push(
+                self.p(&format!("lstm.{l}.weight_hh"))?
+                    .flatten_all()?
+                    .to_vec1::<f32>()?,
+            );
+        }
+        Ok(Stepper {
+            states: (0..self.cfg.layers)
+                .map(|_| LstmState::new(self.cfg.hidden))
+                .collect(),
+            w_hh,
+        })
+    }
+
+    /// One step: normalised input (10) → normalised prediction (9), advancing `state`.
+    /// Batch norm uses its running statistics.
+    pub fn step(&self, state: &mut Stepper, x: &[f32; INPUTS]) -> candle_core::Result<[f32; TARGETS]> {
+        let xt = Tensor::from_slice(x, (1, INPUTS), &Device::Cpu)?;
+        let mut h = self.features(&xt, false)?;
+        for l in 0..self.cfg.layers {
+            let xproj = self.input_projection(l, &h)?.flatten_all()?.to_vec1::<f32>()?;
+            let hl = state.states[l].step(&xproj, &state.w_hh[l]);
+            h = Tensor::from_slice(hl, (1, self.cfg.hidden), &Device::Cpu)?;
+        }
+        let y = self.head(&h)?.flatten_all()?.to_vec1::<f32>()?;
+        let mut out = [0.0f32; TARGETS];
+        out.copy_from_slice(&y);
+        Ok(out)
+    }
+
+    /// Mean squared error between predictions and targets (both normalised).
+    pub fn mse(pred: &Tensor, target: &Tensor) -> candle_core::Result<Tensor> {
+        (pred - target)?.sqr()?.mean_all()
+    }
+}
+
+/// The recurrent state of a [`CnnLstm`] between 20 ms steps.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    states: Vec<LstmState>,
+    w_hh: Vec<Vec<f32>>,
+}
+
+impl Stepper {
+    /// Back to the zero state (a new trial).
+    pub fn reset(&mut self) {
+        for s in &mut self.states {
+            s.reset();
+        }
+    }
+}

@@ -1,0 +1,520 @@
+//! A fused LSTM layer for Candle: the recurrence over a whole sequence is one custom op
+//! with a hand-written forward and backward (backprop through time), instead of the
+//! hundreds of small autograd nodes that `candle_nn::lstm` + `seq` unroll into.
+//!
+//! The input projection `x·W_ihᵀ + b` for all steps is one ordinary Candle matmul
+//! outside the op (autograd handles it); the op takes that projection and `W_hh` and
+//! returns every hidden state. Conventions are PyTorch's: gate order i, f, g, o,
+//!
+//! ```text
+//! z_t = xproj_t + W_hh·h_{t-1}      i, f, o = σ(z_i, z_f, z_o)   g = tanh(z_g)
+//! c_t = f ⊙ c_{t-1} + i ⊙ g          h_t = o ⊙ tanh(c_t)          h_0 = c_0 = 0
+//! ```
+//!
+//! Rows of the batch are independent, so the op splits the batch into fixed chunks of
+//! [`CHUNK_ROWS`] rows and runs them on scoped threads; each chunk's `∂L/∂W_hh` is summed
+//! in chunk order, so results do not depend on the number of threads. The per-step
+//! products go through `matrixmultiply`'s strided `sgemm`.
+
+use std::sync::{Arc, Mutex};
+
+use candle_core::{CpuStorage, CustomOp2, Layout, Shape, Tensor};
+
+/// Batch rows per work unit of the fused op.
+pub const CHUNK_ROWS: usize = 16;
+
+/// `c = beta·c + op(a)·op(b)` on row-major slices: `op(a)` is m×k (`a` stored k×m when
+/// `a_t`), `op(b)` is k×n (`b` stored n×k when `b_t`), `c` is m×n.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gemm(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[f32],
+    a_t: bool,
+    b: &[f32],
+    b_t: bool,
+    beta: f32,
+    c: &mut [f32],
+) {
+    assert!(
+        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
+        "gemm: operands shorter than {m}×{k} · {k}×{n} → {m}×{n}"
+    );
+    if m == 0 || n == 0 {
+        return;
+    }
+    let (ars, acs) = if a_t { (1, m) } else { (k, 1) };
+    let (brs, bcs) = if b_t { (1, k) } else { (n, 1) };
+    // SAFETY: the assertion above keeps every index the strides reach —
+    // at most (m-1)·rs + (k-1)·cs = m·k − 1 for `a`, likewise for `b` and `c` — inside
+    // its slice; `c` is borrowed mutably, so it aliases neither `a` nor `b`.
+    #[allow(unsafe_code)]
+    unsafe {
+        matrixmultiply::sgemm(
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            ars as isize,
+            acs as isize,
+            b.as_ptr(),
+            brs as isize,
+            bcs as isize,
+            beta,
+            c.as_mut_ptr(),
+            n as isize,
+            1,
+        );
+    }
+}
+
+#[inline]
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// Applies the gate nonlinearities to `z` (4H pre-activations, in place) and advances
+/// the cell `c` and hidden `h` (H each). The one kernel both the sequence op and
+/// [`LstmState::step`] use.
+#[inline]
+fn cell(z: &mut [f32], c: &mut [f32], h: &mut [f32]) {
+    let hd = c.len();
+    for j in 0..hd {
+        let i = sigmoid(z[j]);
+        let f = sigmoid(z[hd + j]);
+        let g = z[2 * hd + j].tanh();
+        let o = sigmoid(z[3 * hd + j]);
+        let cj = f * c[j] + i * g;
+        c[j] = cj;
+        h[j] = o * cj.tanh();
+        z[j] = i;
+        z[hd + j] = f;
+        z[2 * hd + j] = g;
+        z[3 * hd + j] = o;
+    }
+}
+
+/// What the forward pass keeps for the backward pass of one batch.
+#[derive(Debug, Default)]
+struct Cache {
+    /// Activated gates `[B, T, 4H]`.
+    gates: Vec<f32>,
+    /// Cell states `[B, T, H]`.
+    cells: Vec<f32>,
+}
+
+/// The fused sequence op: `(xproj [B, T, 4H], W_hh [4H, H]) → h [B, T, H]`.
+#[derive(Debug, Default)]
+pub struct FusedLstm {
+    cache: Arc<Mutex<Option<Cache>>>,
+}
+
+fn dims3(l: &Layout, what: &str) -> candle_core::Result<(usize, usize, usize)> {
+    match l.shape().dims() {
+        &[b, t, g] => Ok((b, t, g)),
+        d => candle_core::bail!("fused LSTM: {what} must be [batch, time, 4·hidden], got {d:?}"),
+    }
+}
+
+fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
+    let CpuStorage::F32(v) = s else {
+        candle_core::bail!("fused LSTM: {what} must be f32");
+    };
+    match l.contiguous_offsets() {
+        Some((a, b)) => Ok(&v[a..b]),
+        None => candle_core::bail!("fused LSTM: {what} must be contiguous"),
+    }
+}
+
+/// Forward over rows `[r0, r0+rows)` of the batch; writes `h`, `gates`, `cells` for
+/// those rows (slices start at row r0).
+fn forward_chunk(
+    xproj: &[f32],
+    w_hh: &[f32],
+    (t_len, hd): (usize, usize),
+    h_out: &mut [f32],
+    gates: &mut [f32],
+    cells: &mut [f32],
+) {
+    let rows = h_out.len() / (t_len * hd);
+    let g4 = 4 * hd;
+    let mut h = vec![0.0f32; rows * hd];
+    let mut c = vec![0.0f32; rows * hd];
+    let mut z = vec![0.0f32; rows * g4];
+    for t in 0..t_len {
+        for r in 0..rows {
+            let src = (r * t_len + t) * g4;
+            z[r * g4..(r + 1) * g4].copy_from_slice(&xproj[src..src + g4]);
+        }
+        if t > 0 {
+            // z (rows×4H) += h (rows×H) · W_hhᵀ (W_hh stored 4H×H)
+            gemm(rows, g4, hd, &h, false, w_hh, true, 1.0, &mut z);
+        }
+        for r in 0..rows {
+            let (zr, cr, hr) = (
+                &mut z[r * g4..(r + 1) * g4],
+                &mut c[r * hd..(r + 1) * hd],
+                &mut h[r * hd..(r + 1) * hd],
+            );
+            cell(zr, cr, hr);
+            let o = (r * t_len + t) * hd;
+            h_out[o..o + hd].copy_from_slice(hr);
+            cells[o..o + hd].copy_from_slice(cr);
+            gates[o * 4..o * 4 + g4].copy_from_slice(zr);
+        }
+    }
+}
+
+/// Backward over one chunk: fills `dz` (= ∂L/∂xproj for those rows) and returns
+/// ∂L/∂W_hh of the chunk.
+fn backward_chunk(
+    w_hh: &[f32],
+    (t_len, hd): (usize, usize),
+    h_seq: &[f32],
+    grad_h: &[f32],
+    cache: (&[f32], &[f32]),
+    dz: &mut [f32],
+) -> Vec<f32> {
+    let (gates, cells) = cache;
+    let rows = h_seq.len() / (t_len * hd);
+    let g4 = 4 * hd;
+    let mut dh_next = vec![0.0f32; rows * hd];
+    let mut dc_next = vec![0.0f32; rows * hd];
+    let mut dz_t = vec![0.0f32; rows * g4];
+    for t in (0..t_len).rev() {
+        for r in 0..rows {
+            let o = (r * t_len + t) * hd;
+            let a = &gates[o * 4..o * 4 + g4];
+            for j in 0..hd {
+                let (i, f, g, og) = (a[j], a[hd + j], a[2 * hd + j], a[3 * hd + j]);
+                let ct = cells[o + j];
+                let c_prev = if t > 0 { cells[o - hd + j] } else { 0.0 };
+                let tc = ct.tanh();
+                let dh = grad_h[o + j] + dh_next[r * hd + j];
+                let dc = dh * og * (1.0 - tc * tc) + dc_next[r * hd + j];
+                let zr = &mut dz_t[r * g4..(r + 1) * g4];
+                zr[j] = dc * g * i * (1.0 - i);
+                zr[hd + j] = dc * c_prev * f * (1.0 - f);
+                zr[2 * hd + j] = dc * i * (1.0 - g * g);
+                zr[3 * hd + j] = dh * tc * og * (1.0 - og);
+                dc_next[r * hd + j] = dc * f;
+            }
+            dz[o * 4..o * 4 + g4].copy_from_slice(&dz_t[r * g4..(r + 1) * g4]);
+        }
+        // dh_{t-1} (rows×H) = dz_t (rows×4H) · W_hh (4H×H)
+        gemm(rows, hd, g4, &dz_t, false, w_hh, false, 0.0, &mut dh_next);
+    }
+    // ∂L/∂W_hh (4H×H) = Σ_{r,t} dz[r,t]ᵀ · h[r,t-1]: one product over all steps.
+    let mut h_prev = vec![0.0f32; rows * t_len * hd];
+    for r in 0..rows {
+        for t in 1..t_len {
+            let o = (r * t_len + t) * hd;
+            h_prev[o..o + hd].copy_from_slice(&h_seq[o - hd..o]);
+        }
+    }
+    let mut dw = vec![0.0f32; g4 * hd];
+    gemm(g4, hd, rows * t_len, dz, true, &h_prev, false, 0.0, &mut dw);
+    dw
+}
+
+/// Runs `f(k)` for every chunk index `k` on scoped threads (work stealing by counter).
+fn par_chunks<F>(n_chunks: usize, f: F)
+where
+    F: Fn(usize) + Sync,
+{
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(n_chunks)
+        .max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if k >= n_chunks {
+                    break;
+                }
+                f(k);
+            });
+        }
+    });
+}
+
+impl FusedLstm {
+    fn forward_cpu(
+        &self,
+        xproj: &[f32],
+        w_hh: &[f32],
+        (b, t_len, hd): (usize, usize, usize),
+    ) -> (Vec<f32>, Cache) {
+        let g4 = 4 * hd;
+        let mut h = vec![0.0f32; b * t_len * hd];
+        let mut gates = vec![0.0f32; b * t_len * g4];
+        let mut cells = vec![0.0f32; b * t_len * hd];
+        {
+            let per_h = CHUNK_ROWS * t_len * hd;
+            let chunks: Vec<_> = h
+                .chunks_mut(per_h)
+                .zip(gates.chunks_mut(per_h * 4))
+                .zip(cells.chunks_mut(per_h))
+                .map(|((h, g), c)| Mutex::new((h, g, c)))
+                .collect();
+            par_chunks(chunks.len(), |k| {
+                if let Ok(mut guard) = chunks[k].lock() {
+                    let (h, g, c) = &mut *guard;
+                    let x0 = k * CHUNK_ROWS * t_len * g4;
+                    let x = &xproj[x0..x0 + g.len()];
+                    forward_chunk(x, w_hh, (t_len, hd), h, g, c);
+                }
+            });
+        }
+        (h, Cache { gates, cells })
+    }
+}
+
+impl CustomOp2 for FusedLstm {
+    fn name(&self) -> &'static str {
+        "fused-lstm"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let (b, t_len, g4) = dims3(l1, "xproj")?;
+        let hd = g4 / 4;
+        if g4 % 4 != 0 || l2.shape().dims() != [g4, hd] {
+            candle_core::bail!(
+                "fused LSTM: W_hh must be [{g4}, {hd}] for xproj {:?}, got {:?}",
+                l1.shape().dims(),
+                l2.shape().dims()
+            );
+        }
+        let xproj = contiguous(s1, l1, "xproj")?;
+        let w_hh = contiguous(s2, l2, "W_hh")?;
+        let (h, cache) = self.forward_cpu(xproj, w_hh, (b, t_len, hd));
+        if let Ok(mut slot) = self.cache.lock() {
+            *slot = Some(cache);
+        }
+        Ok((CpuStorage::F32(h), Shape::from((b, t_len, hd))))
+    }
+
+    fn bwd(
+        &self,
+        xproj: &Tensor,
+        w_hh: &Tensor,
+        res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let (b, t_len, hd) = res.dims3()?;
+        let g4 = 4 * hd;
+        let w = w_hh.flatten_all()?.to_vec1::<f32>()?;
+        let h_seq = res.flatten_all()?.to_vec1::<f32>()?;
+        let grad_h = grad_res.contiguous()?.flatten_all()?.to_vec1::<f32>()?;
+        let cached = self.cache.lock().ok().and_then(|mut c| c.take());
+        let cache = match cached {
+            Some(c) => c,
+            None => {
+                let x = xproj.flatten_all()?.to_vec1::<f32>()?;
+                self.forward_cpu(&x, &w, (b, t_len, hd)).1
+            }
+        };
+        let mut dz = vec![0.0f32; b * t_len * g4];
+        let per_h = CHUNK_ROWS * t_len * hd;
+        let n_chunks = b.div_ceil(CHUNK_ROWS);
+        let dws: Vec<Mutex<Vec<f32>>> = (0..n_chunks).map(|_| Mutex::new(Vec::new())).collect();
+        {
+            let dzs: Vec<_> = dz.chunks_mut(per_h * 4).map(Mutex::new).collect();
+            par_chunks(n_chunks, |k| {
+                let lo = k * per_h;
+                let hi = (lo + per_h).min(h_seq.len());
+                if let (Ok(mut dzk), Ok(mut dwk)) = (dzs[k].lock(), dws[k].lock()) {
+                    *dwk = backward_chunk(
+                        &w,
+                        (t_len, hd),
+                        &h_seq[lo..hi],
+                        &grad_h[lo..hi],
+                        (&cache.gates[lo * 4..hi * 4], &cache.cells[lo..hi]),
+                        &mut dzk,
+                    );
+                }
+            });
+        }
+        let mut dw = vec![0.0f32; g4 * hd];
+        for m in dws {
+            let part = m.into_inner().unwrap_or_default();
+            for (a, p) in dw.iter_mut().zip(part) {
+                *a += p;
+            }
+        }
+        let dev = xproj.device();
+        Ok((
+            Some(Tensor::from_vec(dz, (b, t_len, g4), dev)?),
+            Some(Tensor::from_vec(dw, (g4, hd), dev)?),
+        ))
+    }
+}
+
+/// Every hidden state of one LSTM layer over a batch of sequences: `xproj` is
+/// `[B, T, 4H]` (the input projection with both biases), `w_hh` is `[4H, H]`.
+pub fn lstm_sequence(xproj: &Tensor, w_hh: &Tensor) -> candle_core::Result<Tensor> {
+    xproj
+        .contiguous()?
+        .apply_op2(&w_hh.contiguous()?, FusedLstm::default())
+}
+
+/// The recurrent state of one layer for step-by-step inference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LstmState {
+    h: Vec<f32>,
+    c: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl LstmState {
+    /// Zero state of a layer with `hidden` units.
+    pub fn new(hidden: usize) -> Self {
+        Self {
+            h: vec![0.0; hidden],
+            c: vec![0.0; hidden],
+            z: vec![0.0; 4 * hidden],
+        }
+    }
+
+    /// Back to the zero state.
+    pub fn reset(&mut self) {
+        self.h.fill(0.0);
+        self.c.fill(0.0);
+    }
+
+    /// One step from the input projection `xproj` (4H); returns the new hidden state.
+    /// `w_hh` is `[4H, H]` row-major.
+    pub fn step(&mut self, xproj: &[f32], w_hh: &[f32]) -> &[f32] {
+        let hd = self.h.len();
+        self.z.copy_from_slice(xproj);
+        gemm(1, 4 * hd, hd, &self.h, false, w_hh, true, 1.0, &mut self.z);
+        cell(&mut self.z, &mut self.c, &mut self.h);
+        &self.h
+    }
+
+    /// The hidden state.
+    pub fn hidden(&self) -> &[f32] {
+        &self.h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::{Device, Var};
+    use rand::{Rng, SeedableRng};
+
+    fn random(shape: &[usize], scale: f32, rng: &mut rand_chacha::ChaCha8Rng) -> Tensor {
+        let n: usize = shape.iter().product();
+        let v: Vec<f32> = (0..n).map(|_| rng.gen_range(-scale..scale)).collect();
+        Tensor::from_vec(v, shape, &Device::Cpu).expect("tensor")
+    }
+
+    /// The LSTM written as ordinary Candle ops, step by step (what `candle_nn::lstm`
+    /// unrolls to), differentiated by Candle's autograd.
+    fn unrolled(xproj: &Tensor, w_hh: &Tensor) -> candle_core::Result<Tensor> {
+        let (b, t, g4) = xproj.dims3()?;
+        let hd = g4 / 4;
+        let mut h = Tensor::zeros((b, hd), DType::F32, &Device::Cpu)?;
+        let mut c = h.clone();
+        let mut out = Vec::new();
+        for k in 0..t {
+            let z = (xproj.narrow(1, k, 1)?.squeeze(1)? + h.matmul(&w_hh.t()?)?)?;
+            let ch = z.chunk(4, 1)?;
+            let sig = |x: &Tensor| candle_nn::ops::sigmoid(x);
+            let (i, f, g, o) = (sig(&ch[0])?, sig(&ch[1])?, ch[2].tanh()?, sig(&ch[3])?);
+            c = ((f * &c)? + (i * g)?)?;
+            h = (o * c.tanh()?)?;
+            out.push(h.clone());
+        }
+        Tensor::stack(&out, 1)
+    }
+    use candle_core::DType;
+
+    #[test]
+    fn fused_forward_and_backward_match_candle_autograd_of_the_unrolled_cell() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        // 37 rows: two full chunks and a partial one.
+        let (b, t, hd) = (37, 23, 6);
+        let xproj = Var::from_tensor(&random(&[b, t, 4 * hd], 1.5, &mut rng)).expect("var");
+        let w_hh = Var::from_tensor(&random(&[4 * hd, hd], 0.8, &mut rng)).expect("var");
+        let weights = random(&[b, t, hd], 1.0, &mut rng);
+
+        let fused = lstm_sequence(xproj.as_tensor(), w_hh.as_tensor()).expect("fused");
+        let reference = unrolled(xproj.as_tensor(), w_hh.as_tensor()).expect("unrolled");
+        let diff = (&fused - &reference)
+            .and_then(|d| d.abs()?.max_all()?.to_scalar::<f32>())
+            .expect("diff");
+        assert!(diff < 1e-5, "forward differs by {diff}");
+
+        let loss = |h: &Tensor| (h * &weights).and_then(|p| p.sum_all()).expect("loss");
+        let g_fused = loss(&fused).backward().expect("backward");
+        let g_ref = loss(&reference).backward().expect("backward");
+        for (name, v) in [("xproj", &xproj), ("W_hh", &w_hh)] {
+            let a = g_fused.get(v).expect("grad");
+            let r = g_ref.get(v).expect("grad");
+            let scale = r.abs().and_then(|x| x.max_all()?.to_scalar::<f32>()).expect("max");
+            let err = (a - r)
+                .and_then(|d| d.abs()?.max_all()?.to_scalar::<f32>())
+                .expect("diff");
+            assert!(err < 1e-4 * scale.max(1.0), "∂L/∂{name} differs by {err} (scale {scale})");
+        }
+    }
+
+    #[test]
+    fn one_step_at_a_time_gives_the_sequence() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (t, hd) = (40, 5);
+        let xproj = random(&[1, t, 4 * hd], 2.0, &mut rng);
+        let w_hh = random(&[4 * hd, hd], 0.7, &mut rng);
+        let seq = lstm_sequence(&xproj, &w_hh)
+            .and_then(|s| s.flatten_all()?.to_vec1::<f32>())
+            .expect("sequence");
+        let x = xproj.flatten_all().and_then(|x| x.to_vec1::<f32>()).expect("x");
+        let w = w_hh.flatten_all().and_then(|x| x.to_vec1::<f32>()).expect("w");
+        let mut state = LstmState::new(hd);
+        for k in 0..t {
+            let h = state.step(&x[k * 4 * hd..(k + 1) * 4 * hd], &w).to_vec();
+            for j in 0..hd {
+                assert!((h[j] - seq[k * hd + j]).abs() < 1e-6, "step {k} unit {j}");
+            }
+        }
+        state.reset();
+        assert!(state.hidden().iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn the_strided_product_matches_a_plain_triple_loop() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        for (m, n, k) in [(9, 7, 11), (3, 24, 6), (5, 6, 24), (24, 6, 115), (1, 20, 5)] {
+        let a: Vec<f32> = (0..m * k).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let b: Vec<f32> = (0..k * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        for (a_t, b_t) in [(false, false), (true, false), (false, true), (true, true)] {
+            let mut c = vec![0.5f32; m * n];
+            gemm(m, n, k, &a, a_t, &b, b_t, 1.0, &mut c);
+            for i in 0..m {
+                for j in 0..n {
+                    let mut s = 0.5f32;
+                    for l in 0..k {
+                        let av = if a_t { a[l * m + i] } else { a[i * k + l] };
+                        let bv = if b_t { b[j * k + l] } else { b[l * n + j] };
+                        s += av * bv;
+                    }
+                    assert!((c[i * n + j] - s).abs() < 1e-4, "{m}x{n}x{k} {a_t} {b_t} ({i},{j})");
+                }
+            }
+        }
+        }
+    }
+}

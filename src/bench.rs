@@ -48,3 +48,16 @@ pub fn bilateral_loop(device: &DeviceParams, duration_s: f64) -> anyhow::Result<
         us_per_tick: wall_s * 1e6 / ticks as f64,
     })
 }
+
+/// Peak resident memory of this process [MiB] (`VmHWM`; NaN where /proc is absent).
+pub fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, collect, dataset_plot, plot, record, replay, task, teleop};
+use crate::{bench, bode, collect, dataset_plot, plot, record, replay, task, teleop, training};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -42,6 +42,8 @@ enum Command {
     Slice(TaskArgs),
     /// Demonstrations by the simulated operator under bilateral control, as a Parquet dataset.
     Collect(CollectArgs),
+    /// Train the CNN-LSTM on a demonstration dataset (paper §III-B).
+    Train(TrainArgs),
     /// The preliminary experiment (§IV-B): replay a fast demonstration's master vs slave responses.
     Replay(ReplayArgs),
     /// Figures of a dataset or a run.
@@ -49,6 +51,58 @@ enum Command {
         #[command(subcommand)]
         what: PlotCommand,
     },
+}
+
+#[derive(Debug, Args)]
+struct TrainArgs {
+    /// Demonstration dataset (from `simbench collect`).
+    #[arg(long, default_value = "data/demos")]
+    data: PathBuf,
+    /// Model directory to write.
+    #[arg(long, default_value = "out/model")]
+    out: PathBuf,
+    /// Epochs to reach (paper: 1500).
+    #[arg(long, default_value_t = 1500)]
+    epochs: usize,
+    /// Seed of weight initialisation and batch draws.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Windows per mini-batch.
+    #[arg(long, default_value_t = 100)]
+    batch: usize,
+    /// Steps per window at 50 Hz (300 = 6 s).
+    #[arg(long, default_value_t = 300)]
+    window: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    lr: f64,
+    /// Trailing fraction of each sequence held out for validation.
+    #[arg(long, default_value_t = 0.1)]
+    val_fraction: f64,
+    /// Epochs between checkpoints.
+    #[arg(long, default_value_t = 50)]
+    checkpoint_every: usize,
+    /// Convolution channels (the paper compared 9 and 16).
+    #[arg(long, default_value_t = 16)]
+    conv_channels: usize,
+    /// Convolution width across the joints (1–3).
+    #[arg(long, default_value_t = 3)]
+    kernel: usize,
+    /// LSTM hidden units.
+    #[arg(long, default_value_t = 50)]
+    hidden: usize,
+    /// LSTM layers.
+    #[arg(long, default_value_t = 1)]
+    layers: usize,
+    /// Continue from --out/checkpoint (the same data and settings; --epochs may grow).
+    #[arg(long)]
+    resume: bool,
+    /// Overwrite a non-empty --out.
+    #[arg(long)]
+    force: bool,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -236,6 +290,15 @@ struct TeleopArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct BenchArgs {
+    /// What to time: the simulated bilateral loop, a training mini-batch, or a policy step.
+    #[arg(long, value_enum, default_value = "sim")]
+    what: BenchWhat,
+    /// Timed mini-batches (--what train).
+    #[arg(long, default_value_t = 5)]
+    reps: usize,
+    /// Also time Candle's stock LSTM (slow: seconds per mini-batch).
+    #[arg(long)]
+    stock: bool,
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
@@ -245,6 +308,16 @@ struct BenchArgs {
     /// Print the result as JSON on stdout.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BenchWhat {
+    /// The two-arm bilateral loop at 1 kHz.
+    Sim,
+    /// One training mini-batch of 100 × 300 steps (forward, backward, Adam).
+    Train,
+    /// One 20 ms policy step on one core.
+    Policy,
 }
 
 /// `--record` and `--record-hz`, shared by every command that runs the rig.
@@ -285,6 +358,46 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             what: PlotCommand::Dataset(args),
         } => run_plot_dataset(args),
         Command::Replay(args) => run_replay(args),
+        Command::Train(args) => run_train(args),
+    }
+}
+
+fn run_train(a: TrainArgs) -> anyhow::Result<()> {
+    let cfg = policies::train::TrainConfig {
+        architecture: policies::cnn_lstm::CnnLstmConfig {
+            conv_channels: a.conv_channels,
+            kernel: a.kernel,
+            hidden: a.hidden,
+            layers: a.layers,
+        },
+        epochs: a.epochs,
+        batch: a.batch,
+        window: a.window,
+        learning_rate: a.lr,
+        seed: a.seed,
+        val_fraction: a.val_fraction,
+        checkpoint_every: a.checkpoint_every,
+    };
+    cfg.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let outcome = training::run(&a.data, &a.out, &cfg, a.resume, a.force, progress)?;
+    let t = &outcome.model.training;
+    let text = format!(
+        "model in {} ({} epochs × {} batches of {}×{} steps, {:.1} s wall)\nfinal loss {:.3e} (validation {})\nloss curve: {}\n",
+        a.out.display(),
+        t.epochs,
+        t.batches_per_epoch,
+        t.batch,
+        t.window,
+        t.wall_s,
+        t.final_train_loss,
+        t.final_val_loss.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "none held out".into()),
+        a.out.join("loss.svg").display()
+    );
+    if a.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&outcome.model)?))
+    } else {
+        emit(&text)
     }
 }
 
@@ -417,6 +530,11 @@ fn run_teleop(args: TeleopArgs) -> anyhow::Result<()> {
 }
 
 fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
+    match args.what {
+        BenchWhat::Sim => {}
+        BenchWhat::Train => return run_bench_train(&args),
+        BenchWhat::Policy => return run_bench_policy(&args),
+    }
     if !(args.duration_s > 0.0 && args.duration_s <= 3600.0) {
         bail!("--duration-s {}: expected (0, 3600] s", args.duration_s);
     }
@@ -428,6 +546,74 @@ fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         emit(&format!(
             "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)\n",
             r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
+        ))
+    }
+}
+
+fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
+    use policies::cnn_lstm::{CnnLstmConfig, LstmImpl};
+    if args.reps == 0 {
+        bail!("--reps 0: expected at least one timed mini-batch");
+    }
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let shapes = [
+        CnnLstmConfig::default(),
+        CnnLstmConfig {
+            hidden: 64,
+            layers: 2,
+            ..CnnLstmConfig::default()
+        },
+    ];
+    let mut rows = Vec::new();
+    for cfg in shapes {
+        rows.push((cfg, policies::bench::training_batch(cfg, LstmImpl::Fused, 100, 300, args.reps)?));
+        if args.stock {
+            rows.push((cfg, policies::bench::training_batch(cfg, LstmImpl::CandleNn, 100, 300, 1)?));
+        }
+    }
+    let peak_mib = bench::peak_rss_mib();
+    // paper scale: 1500 epochs of ⌈(21 × 20 sequences × 675 training steps) / (100 × 300)⌉ batches
+    let batches = 1500.0 * (21.0f64 * 20.0 * 675.0 / 30000.0).ceil();
+    if args.json {
+        let v: Vec<_> = rows
+            .iter()
+            .map(|(c, t)| serde_json::json!({ "architecture": c, "timing": t, "paper_scale_min": batches * t.total_ms / 60e3 }))
+            .collect();
+        return emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "peak_rss_mib": peak_mib, "runs": v }))?
+        ));
+    }
+    let mut text = format!(
+        "training mini-batch 100 × 300 steps, {threads} threads\n{:<24} {:>10} {:>9} {:>10} {:>8} {:>9} {:>11} {:>14}\n",
+        "network", "lstm", "fwd ms", "bwd ms", "adam ms", "total ms", "samples/s", "1500 epochs"
+    );
+    for (c, t) in &rows {
+        text += &format!(
+            "{:<24} {:>10} {:>9.1} {:>10.1} {:>8.1} {:>9.1} {:>11.0} {:>10.1} min\n",
+            format!("CNN({})+LSTM({}×{})", c.conv_channels, c.hidden, c.layers),
+            t.lstm,
+            t.forward_ms,
+            t.backward_ms,
+            t.update_ms,
+            t.total_ms,
+            t.samples_per_s,
+            batches * t.total_ms / 60e3
+        );
+    }
+    text += &format!("peak resident memory {peak_mib:.0} MiB\n");
+    emit(&text)
+}
+
+fn run_bench_policy(args: &BenchArgs) -> anyhow::Result<()> {
+    let t = policies::bench::inference_step(policies::cnn_lstm::CnnLstmConfig::default(), 20_000)
+        .map_err(|e| anyhow::anyhow!(e))?;
+    if args.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&t)?))
+    } else {
+        emit(&format!(
+            "policy step (CNN(16)+LSTM(50), one 20 ms step, {} steps): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (budget 20 ms, target p99 < 500 µs)\n",
+            t.steps, t.p50_us, t.p99_us, t.max_us
         ))
     }
 }

@@ -17,7 +17,14 @@ mod replay;
 mod rigloop;
 mod task;
 mod teleop;
+mod training;
 mod trial;
+
+/// Training allocates and frees tens of megabytes per mini-batch; glibc's malloc hands
+/// such blocks back to the kernel each time, and the page faults of getting them again
+/// cost a fifth of the training time. mimalloc keeps them.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
     interrupt::install();

@@ -85,7 +85,7 @@ pub fn run<E: Environment>(
             let prediction = policy.step(&Observation {
                 slave: response.slave,
                 freq_cmd_hz,
-            });
+            })?;
             command = slave_command(&prediction);
         }
         crate::interrupt::check()?;

@@ -278,17 +278,48 @@ impl CnnLstm {
     /// Normalised predictions `[B, T, 9]` for normalised inputs `[B, T, 10]`, every
     /// sequence starting from the zero state.
     pub fn forward(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
+        self.forward_with(x, train, LstmImpl::Fused)
+    }
+
+    /// [`CnnLstm::forward`] with a choice of LSTM implementation (for benchmarks and
+    /// cross-checks; both compute the same function).
+    pub fn forward_with(&self, x: &Tensor, train: bool, lstm: LstmImpl) -> candle_core::Result<Tensor> {
         let (b, t, d) = x.dims3()?;
         if d != INPUTS {
             candle_core::bail!("network input has {d} values per step, expected {INPUTS}");
         }
         let mut h = self.features(&x.reshape((b * t, d))?, train)?;
         for l in 0..self.cfg.layers {
-            let xproj = self.input_projection(l, &h)?.reshape((b, t, ()))?;
-            let seq = lstm_sequence(&xproj, self.p(&format!("lstm.{l}.weight_hh"))?)?;
+            let seq = match lstm {
+                LstmImpl::Fused => {
+                    let xproj = self.input_projection(l, &h)?.reshape((b, t, ()))?;
+                    lstm_sequence(&xproj, self.p(&format!("lstm.{l}.weight_hh"))?)?
+                }
+                LstmImpl::CandleNn => self.candle_nn_layer(l, &h.reshape((b, t, ()))?)?,
+            };
             h = seq.reshape((b * t, self.cfg.hidden))?;
         }
         self.head(&h)?.reshape((b, t, TARGETS))
+    }
+
+    /// Layer `l` as `candle_nn::lstm` + `RNN::seq` over the same parameters.
+    fn candle_nn_layer(&self, l: usize, x: &Tensor) -> candle_core::Result<Tensor> {
+        use candle_nn::RNN;
+        let vm = candle_nn::VarMap::new();
+        if let Ok(mut data) = vm.data().lock() {
+            for p in ["weight_ih", "weight_hh", "bias_ih", "bias_hh"] {
+                data.insert(format!("{p}_l{l}"), self.vars[&format!("lstm.{l}.{p}")].clone());
+            }
+        }
+        let vb = candle_nn::VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu);
+        let input = x.dim(2)?;
+        let cfg = candle_nn::LSTMConfig {
+            layer_idx: l,
+            ..Default::default()
+        };
+        let lstm = candle_nn::lstm(input, self.cfg.hidden, cfg, vb)?;
+        let states = lstm.seq(x)?;
+        lstm.states_to_tensor(&states)
     }
 
     /// The recurrent state for step-by-step inference, with `W_hh` of each layer copied
@@ -330,6 +361,15 @@ impl CnnLstm {
     pub fn mse(pred: &Tensor, target: &Tensor) -> candle_core::Result<Tensor> {
         (pred - target)?.sqr()?.mean_all()
     }
+}
+
+/// Which LSTM implementation a forward pass uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LstmImpl {
+    /// The fused sequence op of [`crate::lstm`] (the default).
+    Fused,
+    /// Candle's stock `candle_nn::lstm` unrolled by `RNN::seq` (the reference).
+    CandleNn,
 }
 
 /// The recurrent state of a [`CnnLstm`] between 20 ms steps.

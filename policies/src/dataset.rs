@@ -138,6 +138,22 @@ impl Manifest {
     }
 }
 
+/// SHA-256 (hex) of `manifest.json` and every episode file in manifest order: two
+/// datasets with the same fingerprint hold the same bytes.
+pub fn fingerprint(dir: &Path) -> Result<String, DatasetError> {
+    use sha2::{Digest, Sha256};
+    let manifest = Manifest::load(dir)?;
+    let mut hasher = Sha256::new();
+    let path = dir.join("manifest.json");
+    hasher.update(std::fs::read(&path).map_err(io(&path))?);
+    for e in &manifest.episodes {
+        let path = dir.join(&e.file);
+        let mut f = File::open(&path).map_err(io(&path))?;
+        std::io::copy(&mut f, &mut hasher).map_err(io(&path))?;
+    }
+    Ok(format!("{:x}", hasher.finalize()))
+}
+
 /// An episode's columns, all `f64`, equal length.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Episode {

@@ -8,8 +8,11 @@
 //! neither backend.
 
 pub mod cnn_lstm;
+pub mod bench;
 pub mod dataset;
 pub mod lstm;
+pub mod model;
+pub mod train;
 pub mod training_data;
 
 use control::JointState;
@@ -23,10 +26,15 @@ pub struct Observation {
     pub freq_cmd_hz: f64,
 }
 
+/// Why a policy could not produce its next prediction (inference failed).
+#[derive(Debug, thiserror::Error)]
+#[error("policy step failed: {0}")]
+pub struct PolicyError(pub String);
+
 /// Predicts the master's next response from the slave's response and a frequency command.
 pub trait Policy {
     /// The predicted master response `{θ̂_m, θ̂̇_m, τ̂_m}` 20 ms ahead.
-    fn step(&mut self, obs: &Observation) -> JointState;
+    fn step(&mut self, obs: &Observation) -> Result<JointState, PolicyError>;
 
     /// Clears recurrent state at the start of a trial.
     fn reset(&mut self) {}
@@ -34,8 +42,8 @@ pub trait Policy {
 
 /// Any closure is a (stateless or self-contained) policy.
 impl<F: FnMut(&Observation) -> JointState> Policy for F {
-    fn step(&mut self, obs: &Observation) -> JointState {
-        self(obs)
+    fn step(&mut self, obs: &Observation) -> Result<JointState, PolicyError> {
+        Ok(self(obs))
     }
 }
 
@@ -65,7 +73,7 @@ mod tests {
             },
             freq_cmd_hz: 1.5,
         };
-        let pred = hold.step(&obs);
+        let pred = hold.step(&obs).expect("a closure cannot fail");
         assert_eq!(pred.theta_rad, [0.1, 0.2, 0.3]);
         assert_eq!(slave_command(&pred).torque_nm, [-1.5; 3]);
     }
@@ -114,7 +122,7 @@ impl ScriptedStroke {
 }
 
 impl Policy for ScriptedStroke {
-    fn step(&mut self, obs: &Observation) -> JointState {
+    fn step(&mut self, obs: &Observation) -> Result<JointState, PolicyError> {
         let start = *self.start_rad.get_or_insert(obs.slave.theta_rad);
         // the prediction is for the next step, 20 ms ahead
         self.time_s += control::POLICY_PERIOD_S;
@@ -133,11 +141,11 @@ impl Policy for ScriptedStroke {
         theta[0] += ramp * self.amplitude_rad * (w * t).sin();
         omega[0] = ramp * self.amplitude_rad * w * (w * t).cos();
         // the master's reaction is the negative of what the slave should exert
-        JointState {
+        Ok(JointState {
             theta_rad: theta,
             omega_rad_s: omega,
             torque_nm: self.press_torque_nm.map(|x| -ramp * x),
-        }
+        })
     }
 
     fn reset(&mut self) {

@@ -75,6 +75,13 @@ fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
 }
 
+/// `tanh x = 2σ(2x) − 1`: one `exp` instead of libm's `tanhf` (which goes through
+/// `expm1f` and was a sixth of the training time); absolute error below 1e-7.
+#[inline]
+fn tanh(x: f32) -> f32 {
+    2.0 * sigmoid(2.0 * x) - 1.0
+}
+
 /// Applies the gate nonlinearities to `z` (4H pre-activations, in place) and advances
 /// the cell `c` and hidden `h` (H each). The one kernel both the sequence op and
 /// [`LstmState::step`] use.
@@ -84,11 +91,11 @@ fn cell(z: &mut [f32], c: &mut [f32], h: &mut [f32]) {
     for j in 0..hd {
         let i = sigmoid(z[j]);
         let f = sigmoid(z[hd + j]);
-        let g = z[2 * hd + j].tanh();
+        let g = tanh(z[2 * hd + j]);
         let o = sigmoid(z[3 * hd + j]);
         let cj = f * c[j] + i * g;
         c[j] = cj;
-        h[j] = o * cj.tanh();
+        h[j] = o * tanh(cj);
         z[j] = i;
         z[hd + j] = f;
         z[2 * hd + j] = g;
@@ -191,7 +198,7 @@ fn backward_chunk(
                 let (i, f, g, og) = (a[j], a[hd + j], a[2 * hd + j], a[3 * hd + j]);
                 let ct = cells[o + j];
                 let c_prev = if t > 0 { cells[o - hd + j] } else { 0.0 };
-                let tc = ct.tanh();
+                let tc = tanh(ct);
                 let dh = grad_h[o + j] + dh_next[r * hd + j];
                 let dc = dh * og * (1.0 - tc * tc) + dc_next[r * hd + j];
                 let zr = &mut dz_t[r * g4..(r + 1) * g4];

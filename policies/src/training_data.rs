@@ -48,6 +48,10 @@ pub struct Sequence {
     pub inputs: Vec<[f32; INPUTS]>,
     /// Targets per step (the master one step later).
     pub targets: Vec<[f32; TARGETS]>,
+    /// Index of the episode in the manifest.
+    pub episode: usize,
+    /// Down-sampling offset [1 kHz samples] (0 is the unshifted sequence).
+    pub offset: usize,
 }
 
 /// Why training data could not be built.
@@ -66,6 +70,18 @@ pub enum TrainingDataError {
         file: String,
         /// The column.
         column: &'static str,
+    },
+    /// A value is NaN or infinite.
+    #[error("{file}: column `{column}` row {row} is {value} (expected a finite number)")]
+    NonFinite {
+        /// The episode file.
+        file: String,
+        /// The column.
+        column: &'static str,
+        /// The 1 kHz row.
+        row: usize,
+        /// The value.
+        value: f64,
     },
     /// The sample rate does not divide into the policy period.
     #[error("sample rate {0} Hz: expected a multiple of the 50 Hz policy rate")]
@@ -93,15 +109,33 @@ pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataErro
         return Err(TrainingDataError::Rate(manifest.sample_rate_hz));
     }
     let mut out = Vec::new();
-    for entry in &manifest.episodes {
+    for (index, entry) in manifest.episodes.iter().enumerate() {
         let ep = Episode::read(&dir.join(&entry.file))?;
         let col = |name: &'static str| {
-            ep.column(name)
+            let c = ep
+                .column(name)
                 .ok_or_else(|| TrainingDataError::MissingColumn {
                     file: entry.file.clone(),
                     column: name,
-                })
+                })?;
+            match c.iter().position(|v| !v.is_finite()) {
+                Some(row) => Err(TrainingDataError::NonFinite {
+                    file: entry.file.clone(),
+                    column: name,
+                    row,
+                    value: c[row],
+                }),
+                None => Ok(c),
+            }
         };
+        if !entry.label_freq_hz.is_finite() || entry.label_freq_hz <= 0.0 {
+            return Err(TrainingDataError::NonFinite {
+                file: entry.file.clone(),
+                column: "label_freq_hz",
+                row: 0,
+                value: entry.label_freq_hz,
+            });
+        }
         let slave: Vec<&[f64]> = SLAVE.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
         let master: Vec<&[f64]> = MASTER.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
         let rows = ep.rows();
@@ -124,7 +158,12 @@ pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataErro
                 .iter()
                 .map(|&k| std::array::from_fn(|i| master[i][k + stride] as f32))
                 .collect();
-            out.push(Sequence { inputs, targets });
+            out.push(Sequence {
+                inputs,
+                targets,
+                episode: index,
+                offset,
+            });
         }
     }
     Ok(out)

@@ -1,0 +1,176 @@
+//! Benchmarks of the learned policy: one mini-batch of training (forward, backward,
+//! Adam) with the fused LSTM and with Candle's stock LSTM, and one 20 ms inference step.
+//! Synthetic inputs of the real shapes; the numbers do not depend on their values.
+
+use std::time::Instant;
+
+use candle_core::{Device, Tensor};
+use rand::Rng;
+use serde::Serialize;
+
+use crate::cnn_lstm::{CnnLstm, CnnLstmConfig, LstmImpl};
+use crate::train::Adam;
+use crate::training_data::{rng, INPUTS, TARGETS};
+use crate::{model, Observation, Policy};
+
+/// Milliseconds per phase of one training mini-batch (medians over the repetitions).
+#[derive(Debug, Clone, Serialize)]
+pub struct BatchTiming {
+    /// `fused` or `candle-nn`.
+    pub lstm: &'static str,
+    /// Windows per batch.
+    pub batch: usize,
+    /// Steps per window.
+    pub window: usize,
+    /// Timed repetitions (after one warm-up).
+    pub reps: usize,
+    /// Forward pass [ms].
+    pub forward_ms: f64,
+    /// Backward pass [ms].
+    pub backward_ms: f64,
+    /// Adam update [ms].
+    pub update_ms: f64,
+    /// Whole mini-batch [ms].
+    pub total_ms: f64,
+    /// Training samples (window steps) per second.
+    pub samples_per_s: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+fn random(shape: (usize, usize, usize), r: &mut rand_chacha::ChaCha8Rng) -> candle_core::Result<Tensor> {
+    let n = shape.0 * shape.1 * shape.2;
+    let v: Vec<f32> = (0..n).map(|_| r.gen_range(0.0..1.0)).collect();
+    Tensor::from_vec(v, shape, &Device::Cpu)
+}
+
+/// Times `reps` training mini-batches of `batch` × `window` steps.
+pub fn training_batch(
+    cfg: CnnLstmConfig,
+    lstm: LstmImpl,
+    batch: usize,
+    window: usize,
+    reps: usize,
+) -> candle_core::Result<BatchTiming> {
+    let mut r = rng(1);
+    let net = CnnLstm::init(cfg, &mut r)?;
+    let mut adam = Adam::new(net.trainable(), 1e-3)?;
+    let x = random((batch, window, INPUTS), &mut r)?;
+    let y = random((batch, window, TARGETS), &mut r)?;
+    let (mut f, mut b, mut u, mut t) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for rep in 0..=reps {
+        let t0 = Instant::now();
+        let loss = CnnLstm::mse(&net.forward_with(&x, true, lstm)?, &y)?;
+        let _ = loss.to_scalar::<f32>()?;
+        let t1 = Instant::now();
+        let grads = loss.backward()?;
+        let t2 = Instant::now();
+        adam.update(&grads)?;
+        let t3 = Instant::now();
+        if rep > 0 {
+            f.push((t1 - t0).as_secs_f64() * 1e3);
+            b.push((t2 - t1).as_secs_f64() * 1e3);
+            u.push((t3 - t2).as_secs_f64() * 1e3);
+            t.push((t3 - t0).as_secs_f64() * 1e3);
+        }
+    }
+    let total_ms = median(&mut t);
+    Ok(BatchTiming {
+        lstm: match lstm {
+            LstmImpl::Fused => "fused",
+            LstmImpl::CandleNn => "candle-nn",
+        },
+        batch,
+        window,
+        reps,
+        forward_ms: median(&mut f),
+        backward_ms: median(&mut b),
+        update_ms: median(&mut u),
+        total_ms,
+        samples_per_s: (batch * window) as f64 / (total_ms * 1e-3),
+    })
+}
+
+/// Latency of one 20 ms policy step [µs].
+#[derive(Debug, Clone, Serialize)]
+pub struct StepTiming {
+    /// Steps timed.
+    pub steps: usize,
+    /// Median [µs].
+    pub p50_us: f64,
+    /// 99th percentile [µs].
+    pub p99_us: f64,
+    /// Worst [µs].
+    pub max_us: f64,
+}
+
+/// Times `steps` policy steps of an initialised network (the shipped model's shape).
+pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, String> {
+    let mut r = rng(2);
+    let net = CnnLstm::init(cfg, &mut r).map_err(|e| e.to_string())?;
+    let norm = crate::training_data::MinMax {
+        min: vec![-1.0; INPUTS],
+        max: vec![1.0; INPUTS],
+    };
+    let tnorm = crate::training_data::MinMax {
+        min: vec![-1.0; TARGETS],
+        max: vec![1.0; TARGETS],
+    };
+    let config = model::ModelConfig {
+        format: model::MODEL_FORMAT.into(),
+        format_version: model::MODEL_FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").into(),
+        architecture: cfg,
+        input_norm: norm,
+        target_norm: tnorm,
+        dataset: model::DatasetInfo {
+            path: String::new(),
+            fingerprint: String::new(),
+            episodes: 0,
+            sequences: 0,
+        },
+        training: model::TrainingInfo {
+            epochs: 0,
+            batches_per_epoch: 0,
+            batch: 0,
+            window: 0,
+            learning_rate: 0.0,
+            seed: 0,
+            val_fraction: 0.0,
+            final_train_loss: f64::NAN,
+            final_val_loss: None,
+            wall_s: 0.0,
+        },
+    };
+    let mut policy = model::CnnLstmPolicy::new(net, config)?;
+    let mut lat = Vec::with_capacity(steps);
+    let mut obs = Observation {
+        slave: control::JointState::default(),
+        freq_cmd_hz: 1.2,
+    };
+    for k in 0..steps + 50 {
+        obs.slave.theta_rad[0] = (k as f64 * 0.05).sin();
+        let t0 = Instant::now();
+        let y = policy.step(&obs).map_err(|e| e.to_string())?;
+        let dt = t0.elapsed().as_secs_f64() * 1e6;
+        std::hint::black_box(y);
+        if k >= 50 {
+            lat.push(dt);
+        }
+    }
+    lat.sort_by(|a, b| a.total_cmp(b));
+    let pick = |q: f64| lat[((lat.len() - 1) as f64 * q).round() as usize];
+    Ok(StepTiming {
+        steps,
+        p50_us: pick(0.5),
+        p99_us: pick(0.99),
+        max_us: lat[lat.len() - 1],
+    })
+}

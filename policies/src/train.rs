@@ -1,0 +1,591 @@
+//! Training the CNN-LSTM on a demonstration dataset (paper §III-B).
+//!
+//! Mini-batches of [`TrainConfig::batch`] random windows of [`TrainConfig::window`]
+//! steps at 50 Hz, MSE between the normalised master target and the output, Adam. An
+//! epoch is as many mini-batches as it takes to draw every training sample once in
+//! expectation (⌈samples / (batch · window)⌉: 10 for the default dataset).
+//!
+//! Reproducible: weights are initialised and windows drawn from ChaCha8 generators
+//! seeded from [`TrainConfig::seed`] (one per epoch, so a resumed run draws the same
+//! batches), and every kernel runs in a fixed order, so the same seed and data give the
+//! same model, bit for bit, on the same machine.
+//!
+//! The output directory holds `loss.csv` (one row per epoch), `checkpoint/` (model,
+//! Adam moments and progress, every [`TrainConfig::checkpoint_every`] epochs and when
+//! interrupted) and, at the end, the model (`model.safetensors`, `config.json`).
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use candle_core::{Device, Tensor, Var};
+use serde::{Deserialize, Serialize};
+
+use crate::cnn_lstm::{CnnLstm, CnnLstmConfig};
+use crate::dataset::{self, DatasetError, Manifest};
+use crate::model::{self, DatasetInfo, ModelConfig, ModelError, TrainingInfo};
+use crate::training_data::{self, MinMax, Sequence, TrainingDataError, INPUTS, TARGETS};
+
+/// Hyper-parameters of a training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Network shape.
+    pub architecture: CnnLstmConfig,
+    /// Epochs to reach (the paper chose its 1500-epoch model).
+    pub epochs: usize,
+    /// Windows per mini-batch (paper: 100).
+    pub batch: usize,
+    /// Steps per window at 50 Hz (paper: 300 = 6 s).
+    pub window: usize,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Seed of initialisation and batch draws.
+    pub seed: u64,
+    /// Trailing fraction of every sequence held out for validation (0 = none).
+    pub val_fraction: f64,
+    /// Epochs between checkpoints.
+    pub checkpoint_every: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            architecture: CnnLstmConfig::default(),
+            epochs: 1500,
+            batch: 100,
+            window: 300,
+            learning_rate: 1e-3,
+            seed: 0,
+            val_fraction: 0.1,
+            checkpoint_every: 50,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), String> {
+        self.architecture.validate()?;
+        if self.epochs == 0 {
+            return Err("epochs = 0: expected at least 1".into());
+        }
+        if self.batch == 0 {
+            return Err("batch = 0: expected at least 1".into());
+        }
+        if self.window < 2 {
+            return Err(format!("window = {}: expected at least 2 steps", self.window));
+        }
+        if !(self.learning_rate > 0.0 && self.learning_rate < 1.0) {
+            return Err(format!(
+                "learning rate {}: expected a value in (0, 1)",
+                self.learning_rate
+            ));
+        }
+        if !(0.0..=0.5).contains(&self.val_fraction) {
+            return Err(format!(
+                "validation fraction {}: expected 0 to 0.5",
+                self.val_fraction
+            ));
+        }
+        if self.checkpoint_every == 0 {
+            return Err("checkpoint interval 0: expected at least 1 epoch".into());
+        }
+        Ok(())
+    }
+}
+
+/// One finished epoch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpochStats {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// Mean training loss over the epoch's mini-batches (normalised MSE).
+    pub train_loss: f64,
+    /// Validation loss (normalised MSE on the held-out tail), when held out.
+    pub val_loss: Option<f64>,
+    /// Wall time since training started [s], earlier sessions included.
+    pub elapsed_s: f64,
+}
+
+/// What the trainer reports as it goes.
+#[derive(Debug, Clone, Copy)]
+pub enum TrainEvent {
+    /// Data are ready; training starts at `first_epoch` (> 1 when resumed).
+    Start {
+        /// First epoch to run.
+        first_epoch: usize,
+        /// Last epoch.
+        epochs: usize,
+        /// Mini-batches per epoch.
+        batches_per_epoch: usize,
+        /// Training samples (50 Hz steps).
+        samples: usize,
+    },
+    /// A mini-batch finished.
+    Batch {
+        /// Its loss.
+        loss: f64,
+    },
+    /// An epoch finished.
+    Epoch(EpochStats),
+}
+
+/// Why training failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// Bad hyper-parameters.
+    #[error("training configuration: {0}")]
+    Config(String),
+    /// The dataset is unusable.
+    #[error(transparent)]
+    Data(#[from] TrainingDataError),
+    /// Reading the dataset failed.
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// Saving or loading a model or checkpoint failed.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// File trouble in the output directory.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The output directory holds something and neither resume nor force was asked.
+    #[error("{0} already exists and is not empty: pass --resume to continue its training or --force to overwrite it")]
+    Exists(PathBuf),
+    /// A resumed run does not match its checkpoint.
+    #[error("cannot resume from {path}: {msg}")]
+    Resume {
+        /// The checkpoint.
+        path: PathBuf,
+        /// The mismatch.
+        msg: String,
+    },
+    /// A numerical failure inside Candle.
+    #[error("tensor computation failed: {0}")]
+    Candle(#[from] candle_core::Error),
+    /// The loss became NaN or infinite.
+    #[error("epoch {epoch}: the loss is {loss} (diverged); try a smaller --lr")]
+    Diverged {
+        /// The epoch.
+        epoch: usize,
+        /// The loss.
+        loss: f64,
+    },
+    /// Stopped by the caller after checkpointing `epoch`.
+    #[error("interrupted after epoch {epoch}; the checkpoint in {checkpoint} resumes it (--resume)")]
+    Interrupted {
+        /// Last completed epoch.
+        epoch: usize,
+        /// The checkpoint directory.
+        checkpoint: PathBuf,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Adam (Kingma & Ba), written out so its moments can be checkpointed.
+#[derive(Debug)]
+pub(crate) struct Adam {
+    vars: Vec<(String, Var)>,
+    m: Vec<Tensor>,
+    v: Vec<Tensor>,
+    step: u64,
+    lr: f64,
+}
+
+const BETA1: f64 = 0.9;
+const BETA2: f64 = 0.999;
+const ADAM_EPS: f64 = 1e-8;
+
+impl Adam {
+    pub(crate) fn new(vars: Vec<(String, Var)>, lr: f64) -> candle_core::Result<Self> {
+        let m = vars
+            .iter()
+            .map(|(_, v)| v.as_tensor().zeros_like())
+            .collect::<candle_core::Result<Vec<_>>>()?;
+        Ok(Self {
+            v: m.clone(),
+            m,
+            vars,
+            step: 0,
+            lr,
+        })
+    }
+
+    pub(crate) fn update(&mut self, grads: &candle_core::backprop::GradStore) -> candle_core::Result<()> {
+        self.step += 1;
+        let t = self.step as i32;
+        let (c1, c2) = (1.0 - BETA1.powi(t), 1.0 - BETA2.powi(t));
+        for (k, (_, var)) in self.vars.iter().enumerate() {
+            let Some(g) = grads.get(var) else { continue };
+            self.m[k] = ((&self.m[k] * BETA1)? + (g * (1.0 - BETA1))?)?;
+            self.v[k] = ((&self.v[k] * BETA2)? + (g.sqr()? * (1.0 - BETA2))?)?;
+            let m_hat = (&self.m[k] / c1)?;
+            let v_hat = (&self.v[k] / c2)?;
+            let delta = (m_hat / (v_hat.sqrt()? + ADAM_EPS)?)?;
+            var.set(&(var.as_tensor() - (delta * self.lr)?)?)?;
+        }
+        Ok(())
+    }
+
+    fn tensors(&self) -> HashMap<String, Tensor> {
+        let mut out = HashMap::new();
+        for (k, (name, _)) in self.vars.iter().enumerate() {
+            out.insert(format!("m.{name}"), self.m[k].clone());
+            out.insert(format!("v.{name}"), self.v[k].clone());
+        }
+        out
+    }
+
+    fn restore(&mut self, mut t: HashMap<String, Tensor>, step: u64) -> Result<(), String> {
+        for (k, (name, var)) in self.vars.iter().enumerate() {
+            for (prefix, slot) in [("m", &mut self.m[k]), ("v", &mut self.v[k])] {
+                let key = format!("{prefix}.{name}");
+                let Some(x) = t.remove(&key) else {
+                    return Err(format!("optimizer state lacks `{key}`"));
+                };
+                if x.dims() != var.dims() {
+                    return Err(format!("optimizer state `{key}` has shape {:?}, expected {:?}", x.dims(), var.dims()));
+                }
+                *slot = x;
+            }
+        }
+        self.step = step;
+        Ok(())
+    }
+}
+
+/// Progress of a run, saved with each checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CheckpointState {
+    epoch: usize,
+    adam_step: u64,
+    elapsed_s: f64,
+    config: TrainConfig,
+    dataset_fingerprint: String,
+    last: (f64, Option<f64>),
+}
+
+const CHECKPOINT_DIR: &str = "checkpoint";
+const STATE_FILE: &str = "state.json";
+const OPTIMIZER_FILE: &str = "optimizer.safetensors";
+/// The per-epoch loss log.
+pub const LOSS_FILE: &str = "loss.csv";
+
+/// Normalised training data in flat arrays.
+struct Prepared {
+    /// Per sequence: inputs `[len, 10]` and targets `[len, 9]`, normalised.
+    x: Vec<Vec<f32>>,
+    y: Vec<Vec<f32>>,
+    /// Steps before the held-out tail.
+    split: Vec<usize>,
+    /// Sequences whose full length is evaluated for validation (offset 0).
+    val: Vec<usize>,
+}
+
+fn prepare(seqs: &[Sequence], inorm: &MinMax, tnorm: &MinMax, cfg: &TrainConfig) -> Result<Prepared, TrainError> {
+    let mut p = Prepared {
+        x: Vec::new(),
+        y: Vec::new(),
+        split: Vec::new(),
+        val: Vec::new(),
+    };
+    for (i, s) in seqs.iter().enumerate() {
+        p.x.push(s.inputs.iter().flat_map(|r| inorm.normalize(r)).collect());
+        p.y.push(s.targets.iter().flat_map(|r| tnorm.normalize(r)).collect());
+        let len = s.inputs.len();
+        let split = ((1.0 - cfg.val_fraction) * len as f64).floor() as usize;
+        if split < cfg.window {
+            return Err(TrainingDataError::WindowTooLong {
+                window: cfg.window,
+                shortest: split,
+            }
+            .into());
+        }
+        p.split.push(split);
+        if s.offset == 0 && split < len {
+            p.val.push(i);
+        }
+    }
+    Ok(p)
+}
+
+fn batch_tensors(p: &Prepared, windows: &[(usize, usize)], w: usize) -> candle_core::Result<(Tensor, Tensor)> {
+    let mut xs = Vec::with_capacity(windows.len() * w * INPUTS);
+    let mut ys = Vec::with_capacity(windows.len() * w * TARGETS);
+    for &(s, start) in windows {
+        xs.extend_from_slice(&p.x[s][start * INPUTS..(start + w) * INPUTS]);
+        ys.extend_from_slice(&p.y[s][start * TARGETS..(start + w) * TARGETS]);
+    }
+    let b = windows.len();
+    Ok((
+        Tensor::from_vec(xs, (b, w, INPUTS), &Device::Cpu)?,
+        Tensor::from_vec(ys, (b, w, TARGETS), &Device::Cpu)?,
+    ))
+}
+
+/// Validation loss: each offset-0 sequence run whole (so the LSTM has its context), the
+/// MSE taken over the held-out tail only.
+fn validation_loss(net: &CnnLstm, p: &Prepared) -> candle_core::Result<Option<f64>> {
+    if p.val.is_empty() {
+        return Ok(None);
+    }
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for &s in &p.val {
+        let len = p.x[s].len() / INPUTS;
+        let x = Tensor::from_slice(&p.x[s], (1, len, INPUTS), &Device::Cpu)?;
+        let y = Tensor::from_slice(&p.y[s], (1, len, TARGETS), &Device::Cpu)?;
+        let tail = len - p.split[s];
+        let pred = net.forward(&x, false)?.narrow(1, p.split[s], tail)?;
+        let err = (pred - y.narrow(1, p.split[s], tail)?)?.sqr()?.sum_all()?;
+        sum += err.to_scalar::<f32>()? as f64;
+        count += tail * TARGETS;
+    }
+    Ok(Some(sum / count as f64))
+}
+
+fn draw_windows(p: &Prepared, cfg: &TrainConfig, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<(usize, usize)> {
+    use rand::Rng;
+    (0..cfg.batch)
+        .map(|_| {
+            let s = rng.gen_range(0..p.x.len());
+            (s, rng.gen_range(0..=p.split[s] - cfg.window))
+        })
+        .collect()
+}
+
+fn is_empty_dir(dir: &Path) -> bool {
+    std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(true)
+}
+
+/// The outcome of a finished run.
+#[derive(Debug, Clone)]
+pub struct TrainOutcome {
+    /// The saved model's configuration.
+    pub model: ModelConfig,
+    /// Every epoch of this session.
+    pub history: Vec<EpochStats>,
+}
+
+/// Trains on the dataset in `data` and writes the model into `out`.
+///
+/// `resume` continues from `out/checkpoint` (same data and configuration, `epochs` may
+/// grow); `force` overwrites a non-empty `out`. `on_event` sees progress and may return
+/// `Break` to stop: the run checkpoints its last finished epoch and returns
+/// [`TrainError::Interrupted`].
+pub fn train(
+    data: &Path,
+    out: &Path,
+    cfg: &TrainConfig,
+    resume: bool,
+    force: bool,
+    mut on_event: impl FnMut(TrainEvent) -> ControlFlow<()>,
+) -> Result<TrainOutcome, TrainError> {
+    cfg.validate().map_err(TrainError::Config)?;
+    if out.exists() && !is_empty_dir(out) && !resume && !force {
+        return Err(TrainError::Exists(out.to_path_buf()));
+    }
+    let manifest = Manifest::load(data)?;
+    let seqs = training_data::augmented_sequences(data)?;
+    let fingerprint = dataset::fingerprint(data)?;
+    let inorm = MinMax::fit(seqs.iter().flat_map(|s| s.inputs.iter().copied()));
+    let tnorm = MinMax::fit(seqs.iter().flat_map(|s| s.targets.iter().copied()));
+    let prep = prepare(&seqs, &inorm, &tnorm, cfg)?;
+    let samples: usize = prep.split.iter().sum();
+    let batches_per_epoch = samples.div_ceil(cfg.batch * cfg.window);
+
+    let ckpt = out.join(CHECKPOINT_DIR);
+    let net = CnnLstm::init(cfg.architecture, &mut training_data::rng(cfg.seed))?;
+    let mut adam = Adam::new(net.trainable(), cfg.learning_rate)?;
+    let (mut first_epoch, mut elapsed0, mut last) = (1, 0.0, (f64::NAN, None));
+    let net = if resume {
+        let state_path = ckpt.join(STATE_FILE);
+        let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
+        let bad = |msg: String| TrainError::Resume {
+            path: ckpt.clone(),
+            msg,
+        };
+        let state: CheckpointState =
+            serde_json::from_str(&text).map_err(|e| bad(format!("{STATE_FILE}: {e}")))?;
+        let same = TrainConfig {
+            epochs: state.config.epochs,
+            checkpoint_every: state.config.checkpoint_every,
+            ..cfg.clone()
+        };
+        if same != state.config {
+            return Err(bad(format!(
+                "it was trained with {:?}, this run asks for {:?} (only --epochs and the checkpoint interval may change)",
+                state.config, cfg
+            )));
+        }
+        if state.dataset_fingerprint != fingerprint {
+            return Err(bad(format!("the dataset in {} is not the one it was trained on", data.display())));
+        }
+        if state.epoch >= cfg.epochs {
+            return Err(bad(format!(
+                "it has already reached epoch {} of the {} asked for: raise --epochs",
+                state.epoch, cfg.epochs
+            )));
+        }
+        let (loaded, _) = model::load(&ckpt)?;
+        let opt = candle_core::safetensors::load(ckpt.join(OPTIMIZER_FILE), &Device::Cpu)
+            .map_err(|e| bad(format!("{OPTIMIZER_FILE}: {e}")))?;
+        adam = Adam::new(loaded.trainable(), cfg.learning_rate)?;
+        adam.restore(opt, state.adam_step).map_err(bad)?;
+        first_epoch = state.epoch + 1;
+        elapsed0 = state.elapsed_s;
+        last = state.last;
+        loaded
+    } else {
+        net
+    };
+
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let loss_path = out.join(LOSS_FILE);
+    let mut loss_rows = String::from("epoch,train_loss,val_loss,elapsed_s\n");
+    if resume {
+        // keep the rows up to the checkpoint
+        if let Ok(text) = std::fs::read_to_string(&loss_path) {
+            for line in text.lines().skip(1) {
+                let epoch: usize = line.split(',').next().and_then(|e| e.parse().ok()).unwrap_or(usize::MAX);
+                if epoch < first_epoch {
+                    loss_rows.push_str(line);
+                    loss_rows.push('\n');
+                }
+            }
+        }
+    }
+    std::fs::write(&loss_path, &loss_rows).map_err(io(&loss_path))?;
+    let mut loss_file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&loss_path)
+        .map_err(io(&loss_path))?;
+
+    let dataset_info = DatasetInfo {
+        path: data.display().to_string(),
+        fingerprint: fingerprint.clone(),
+        episodes: manifest.episodes.len(),
+        sequences: seqs.len(),
+    };
+    let model_config = |epochs: usize, last: (f64, Option<f64>), wall_s: f64| ModelConfig {
+        format: model::MODEL_FORMAT.into(),
+        format_version: model::MODEL_FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").into(),
+        architecture: cfg.architecture,
+        input_norm: inorm.clone(),
+        target_norm: tnorm.clone(),
+        dataset: dataset_info.clone(),
+        training: TrainingInfo {
+            epochs,
+            batches_per_epoch,
+            batch: cfg.batch,
+            window: cfg.window,
+            learning_rate: cfg.learning_rate,
+            seed: cfg.seed,
+            val_fraction: cfg.val_fraction,
+            final_train_loss: last.0,
+            final_val_loss: last.1,
+            wall_s,
+        },
+    };
+    let checkpoint = |net: &CnnLstm, adam: &Adam, epoch: usize, last, elapsed_s: f64| -> Result<(), TrainError> {
+        model::save(&ckpt, net, &model_config(epoch, last, elapsed_s))?;
+        let opt_path = ckpt.join(OPTIMIZER_FILE);
+        let partial = opt_path.with_extension("partial");
+        candle_core::safetensors::save(&adam.tensors(), &partial)?;
+        std::fs::rename(&partial, &opt_path).map_err(io(&opt_path))?;
+        let state = CheckpointState {
+            epoch,
+            adam_step: adam.step,
+            elapsed_s,
+            config: cfg.clone(),
+            dataset_fingerprint: fingerprint.clone(),
+            last,
+        };
+        let path = ckpt.join(STATE_FILE);
+        let json = serde_json::to_string_pretty(&state).map_err(|e| TrainError::Config(e.to_string()))?;
+        std::fs::write(path.with_extension("partial"), json).map_err(io(&path))?;
+        std::fs::rename(path.with_extension("partial"), &path).map_err(io(&path))
+    };
+
+    let _ = on_event(TrainEvent::Start {
+        first_epoch,
+        epochs: cfg.epochs,
+        batches_per_epoch,
+        samples,
+    });
+    let t0 = Instant::now();
+    let mut history = Vec::new();
+    for epoch in first_epoch..=cfg.epochs {
+        let mut rng = training_data::rng(cfg.seed.wrapping_add(epoch as u64));
+        let mut sum = 0.0;
+        let mut stop = false;
+        for _ in 0..batches_per_epoch {
+            let windows = draw_windows(&prep, cfg, &mut rng);
+            let (x, y) = batch_tensors(&prep, &windows, cfg.window)?;
+            let loss = CnnLstm::mse(&net.forward(&x, true)?, &y)?;
+            let grads = loss.backward()?;
+            adam.update(&grads)?;
+            let l = loss.to_scalar::<f32>()? as f64;
+            sum += l;
+            if on_event(TrainEvent::Batch { loss: l }).is_break() {
+                stop = true;
+            }
+        }
+        let train_loss = sum / batches_per_epoch as f64;
+        if !train_loss.is_finite() {
+            return Err(TrainError::Diverged {
+                epoch,
+                loss: train_loss,
+            });
+        }
+        let val_loss = validation_loss(&net, &prep)?;
+        let stats = EpochStats {
+            epoch,
+            train_loss,
+            val_loss,
+            elapsed_s: elapsed0 + t0.elapsed().as_secs_f64(),
+        };
+        last = (train_loss, val_loss.or(last.1));
+        writeln!(
+            loss_file,
+            "{epoch},{train_loss:.6e},{},{:.2}",
+            val_loss.map(|v| format!("{v:.6e}")).unwrap_or_default(),
+            stats.elapsed_s
+        )
+        .map_err(io(&loss_path))?;
+        history.push(stats);
+        if on_event(TrainEvent::Epoch(stats)).is_break() {
+            stop = true;
+        }
+        if stop || epoch % cfg.checkpoint_every == 0 || epoch == cfg.epochs {
+            checkpoint(&net, &adam, epoch, last, stats.elapsed_s)?;
+        }
+        if stop && epoch < cfg.epochs {
+            return Err(TrainError::Interrupted {
+                epoch,
+                checkpoint: ckpt,
+            });
+        }
+    }
+    let wall_s = elapsed0 + t0.elapsed().as_secs_f64();
+    let config = model_config(cfg.epochs, last, wall_s);
+    model::save(out, &net, &config)?;
+    Ok(TrainOutcome {
+        model: config,
+        history,
+    })
+}

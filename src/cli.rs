@@ -205,8 +205,10 @@ struct TaskArgs {
     /// Trial length [s]; overrides the scenario.
     #[arg(long)]
     duration_s: Option<f64>,
-    /// What replaces the master: `scripted` (a blind sine stroke with a constant press).
-    #[arg(long, default_value = "scripted")]
+    /// What replaces the master: `nn` (the shipped model), a model directory,
+    /// `motion-copy` or `slave-replay` (the 1.22 Hz, 5.6 cm demonstration time-rescaled),
+    /// or `scripted` (a blind sine stroke with a constant press).
+    #[arg(long, default_value = "nn")]
     policy: String,
     /// Amplitude of the scripted stroke's joint 1 [rad].
     #[arg(long, default_value_t = STROKE_AMPLITUDE_RAD)]
@@ -395,7 +397,10 @@ fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         a.out.join("loss.svg").display()
     );
     if a.json {
-        emit(&format!("{}\n", serde_json::to_string_pretty(&outcome.model)?))
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&outcome.model)?
+        ))
     } else {
         emit(&text)
     }
@@ -555,7 +560,9 @@ fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
     if args.reps == 0 {
         bail!("--reps 0: expected at least one timed mini-batch");
     }
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let shapes = [
         CnnLstmConfig::default(),
         CnnLstmConfig {
@@ -566,9 +573,15 @@ fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
     ];
     let mut rows = Vec::new();
     for cfg in shapes {
-        rows.push((cfg, policies::bench::training_batch(cfg, LstmImpl::Fused, 100, 300, args.reps)?));
+        rows.push((
+            cfg,
+            policies::bench::training_batch(cfg, LstmImpl::Fused, 100, 300, args.reps)?,
+        ));
         if args.stock {
-            rows.push((cfg, policies::bench::training_batch(cfg, LstmImpl::CandleNn, 100, 300, 1)?));
+            rows.push((
+                cfg,
+                policies::bench::training_batch(cfg, LstmImpl::CandleNn, 100, 300, 1)?,
+            ));
         }
     }
     let peak_mib = bench::peak_rss_mib();
@@ -581,7 +594,9 @@ fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
             .collect();
         return emit(&format!(
             "{}\n",
-            serde_json::to_string_pretty(&serde_json::json!({ "threads": threads, "peak_rss_mib": peak_mib, "runs": v }))?
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "threads": threads, "peak_rss_mib": peak_mib, "runs": v })
+            )?
         ));
     }
     let mut text = format!(
@@ -851,7 +866,15 @@ fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()> {
     } else {
         "simbench_slice"
     })?;
-    let report = task::run(&scenario, &device, policy, script, args.seed, rec.as_ref())?;
+    let report = task::run(
+        &scenario,
+        &device,
+        &policy,
+        script,
+        args.seed,
+        &task::DriverCache::default(),
+        rec.as_ref(),
+    )?;
     if let Some(r) = &rec {
         r.describe("run/result", "result", &serde_json::to_value(&report)?)?;
         r.finish();

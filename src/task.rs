@@ -1,6 +1,6 @@
 //! `simbench erase` and `simbench slice`: one trial of a task in simulation.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use policies::{Policy, ScriptedStroke};
@@ -15,9 +15,20 @@ pub fn scenarios_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")
 }
 
+/// The shipped default model (trained by the pipeline on the default dataset).
+pub fn default_model_dir() -> PathBuf {
+    sim::assets_dir().join("model")
+}
+
 /// The drivers that can replace the master.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum PolicyChoice {
+    /// The learned CNN-LSTM in this model directory.
+    Nn(PathBuf),
+    /// Motion copying: the 1.22 Hz, 5.6 cm demonstration's master, time-rescaled.
+    MotionCopy,
+    /// Slave replay: the same demonstration's slave responses, time-rescaled.
+    SlaveReplay,
     /// [`ScriptedStroke`]: sine on joint 1, constant press; blind to the environment.
     Scripted,
 }
@@ -26,9 +37,144 @@ impl std::str::FromStr for PolicyChoice {
     type Err = anyhow::Error;
     fn from_str(s: &str) -> anyhow::Result<Self> {
         match s {
+            "nn" => Ok(Self::Nn(default_model_dir())),
+            "motion-copy" => Ok(Self::MotionCopy),
+            "slave-replay" => Ok(Self::SlaveReplay),
             "scripted" => Ok(Self::Scripted),
-            other => bail!("--policy {other}: unknown policy; expected one of: scripted"),
+            path if Path::new(path).join(policies::model::CONFIG_FILE).is_file() => {
+                Ok(Self::Nn(PathBuf::from(path)))
+            }
+            other => bail!(
+                "--policy {other}: unknown policy; expected nn (the shipped model), motion-copy, slave-replay, scripted, or a model directory (with {})",
+                policies::model::CONFIG_FILE
+            ),
         }
+    }
+}
+
+impl PolicyChoice {
+    /// Its name in reports and result tables.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Nn(dir) if *dir == default_model_dir() => "nn".into(),
+            Self::Nn(dir) => format!("nn:{}", dir.display()),
+            Self::MotionCopy => "motion-copy".into(),
+            Self::SlaveReplay => "slave-replay".into(),
+            Self::Scripted => "scripted".into(),
+        }
+    }
+}
+
+/// Frequency and height of the demonstration the baselines replay (the paper's).
+pub const BASELINE_DEMO_FREQ_HZ: f64 = 1.22;
+/// Paper height of that demonstration [m].
+pub const BASELINE_DEMO_HEIGHT_M: f64 = 0.056;
+/// Playback loops over whole cycles after this much of the demonstration [s].
+const BASELINE_STEADY_FROM_S: f64 = 3.0;
+
+/// A demonstration for the baselines: master and slave responses at 1 kHz.
+#[derive(Debug, Clone)]
+pub struct Demo {
+    /// Master responses.
+    pub master: Vec<control::JointState>,
+    /// Slave responses.
+    pub slave: Vec<control::JointState>,
+    /// Its FFT-peak frequency [Hz].
+    pub label_freq_hz: f64,
+}
+
+/// Records the baselines' demonstration: the default collection plan's 1.22 Hz, 5.6 cm
+/// episode (same operator and seed as in `simbench collect`), by simulation.
+pub fn baseline_demo(device: &DeviceParams) -> anyhow::Result<Demo> {
+    let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml"))?;
+    let erase = plan
+        .erase
+        .clone()
+        .context("the collection plan's erase scenario was not loaded")?;
+    let spec = crate::collect::episodes(&plan)
+        .into_iter()
+        .find(|e| {
+            (e.freq_hz - BASELINE_DEMO_FREQ_HZ).abs() < 1e-9
+                && (e.height_m - BASELINE_DEMO_HEIGHT_M).abs() < 1e-9
+        })
+        .context("scenarios/collect.toml has no 1.22 Hz, 5.6 cm demonstration")?;
+    let (ep, entry) = crate::collect::demonstrate(device, &erase, &plan.operator, spec, None)?;
+    let state = |arm: &str| -> anyhow::Result<Vec<control::JointState>> {
+        let col = |c: &str| {
+            ep.column(&format!("{arm}_{c}"))
+                .with_context(|| format!("demonstration lacks {arm}_{c}"))
+        };
+        let th = [col("theta1_rad")?, col("theta2_rad")?, col("theta3_rad")?];
+        let om = [
+            col("omega1_rad_s")?,
+            col("omega2_rad_s")?,
+            col("omega3_rad_s")?,
+        ];
+        let ta = [col("tau1_nm")?, col("tau2_nm")?, col("tau3_nm")?];
+        Ok((0..ep.rows())
+            .map(|k| control::JointState {
+                theta_rad: th.map(|c| c[k]),
+                omega_rad_s: om.map(|c| c[k]),
+                torque_nm: ta.map(|c| c[k]),
+            })
+            .collect())
+    };
+    Ok(Demo {
+        master: state("master")?,
+        slave: state("slave")?,
+        label_freq_hz: entry.label_freq_hz,
+    })
+}
+
+/// What building a driver may need, made once and shared by every trial of a sweep.
+#[derive(Debug, Default)]
+pub struct DriverCache {
+    demo: std::sync::OnceLock<Demo>,
+}
+
+impl DriverCache {
+    fn demo(&self, device: &DeviceParams) -> anyhow::Result<&Demo> {
+        if let Some(d) = self.demo.get() {
+            return Ok(d);
+        }
+        let d = baseline_demo(device)?;
+        Ok(self.demo.get_or_init(|| d))
+    }
+}
+
+fn driver(
+    policy: &PolicyChoice,
+    cache: &DriverCache,
+    device: &DeviceParams,
+    freq_hz: f64,
+    scripted: impl FnOnce() -> anyhow::Result<ScriptedStroke>,
+) -> anyhow::Result<Box<dyn Policy>> {
+    use policies::baselines::{Replay, ReplaySource};
+    let replay = |source| -> anyhow::Result<Box<dyn Policy>> {
+        let demo = cache.demo(device)?;
+        let rec = match source {
+            ReplaySource::Master => &demo.master,
+            ReplaySource::Slave => &demo.slave,
+        };
+        let r = Replay::new(
+            rec,
+            source,
+            1.0 / control::CONTROL_PERIOD_S,
+            demo.label_freq_hz,
+            freq_hz,
+            BASELINE_STEADY_FROM_S,
+        )
+        .map_err(|e| anyhow::anyhow!(e))?;
+        Ok(Box::new(r))
+    };
+    match policy {
+        PolicyChoice::Nn(dir) => Ok(Box::new(
+            policies::model::CnnLstmPolicy::load(dir)
+                .with_context(|| format!("loading the model in {}", dir.display()))?,
+        )),
+        PolicyChoice::MotionCopy => replay(ReplaySource::Master),
+        PolicyChoice::SlaveReplay => replay(ReplaySource::Slave),
+        PolicyChoice::Scripted => Ok(Box::new(scripted()?)),
     }
 }
 
@@ -128,9 +274,10 @@ pub struct SliceReport {
 pub fn run(
     scenario: &Scenario,
     device: &DeviceParams,
-    policy: PolicyChoice,
+    policy: &PolicyChoice,
     script: ScriptParams,
     seed: u64,
+    cache: &DriverCache,
     rec: Option<&Recorder>,
 ) -> anyhow::Result<TaskReport> {
     if let Some(r) = rec {
@@ -145,18 +292,13 @@ pub fn run(
         Scenario::Erase { erase, .. } => {
             let rig = tasks::eraser_rig(device.clone(), erase, seed)?;
             let reach = reach_of(&rig.arms().slave.geometry);
-            let mut driver: Box<dyn Policy> = match policy {
-                PolicyChoice::Scripted => Box::new(scripted(
-                    &reach,
-                    erase.line.nominal_shoulder_rad,
-                    freq,
-                    script,
-                )?),
-            };
+            let mut driver = driver(policy, cache, device, freq, || {
+                scripted(&reach, erase.line.nominal_shoulder_rad, freq, script)
+            })?;
             let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
             Ok(TaskReport::Erase(EraseReport {
                 task: "erase",
-                policy: format!("{policy:?}").to_lowercase(),
+                policy: policy.name(),
                 height_cm: (100.0 * erase.paper_height_m * 1e6).round() / 1e6,
                 freq_cmd_hz: freq,
                 duration_s: duration,
@@ -168,15 +310,13 @@ pub fn run(
         Scenario::Slice { slice, .. } => {
             let rig = tasks::slicer_rig(device.clone(), slice, seed)?;
             let reach = reach_of(&rig.arms().slave.geometry);
-            let mut driver: Box<dyn Policy> = match policy {
-                PolicyChoice::Scripted => {
-                    Box::new(scripted(&reach, slice.nominal_shoulder_rad, freq, script)?)
-                }
-            };
+            let mut driver = driver(policy, cache, device, freq, || {
+                scripted(&reach, slice.nominal_shoulder_rad, freq, script)
+            })?;
             let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
             Ok(TaskReport::Slice(SliceReport {
                 task: "slice",
-                policy: format!("{policy:?}").to_lowercase(),
+                policy: policy.name(),
                 freq_cmd_hz: freq,
                 duration_s: duration,
                 seed,

@@ -45,7 +45,10 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn random(shape: (usize, usize, usize), r: &mut rand_chacha::ChaCha8Rng) -> candle_core::Result<Tensor> {
+fn random(
+    shape: (usize, usize, usize),
+    r: &mut rand_chacha::ChaCha8Rng,
+) -> candle_core::Result<Tensor> {
     let n = shape.0 * shape.1 * shape.2;
     let v: Vec<f32> = (0..n).map(|_| r.gen_range(0.0..1.0)).collect();
     Tensor::from_vec(v, shape, &Device::Cpu)

@@ -241,7 +241,10 @@ impl CnnLstm {
             let var = centred.sqr()?.mean_keepdim(2)?.mean_keepdim(0)?;
             let count = (n * self.cfg.conv_len()) as f64;
             let unbiased = (var.detach() * (count / (count - 1.0).max(1.0)))?;
-            for (name, stat) in [("bn.running_mean", mean.detach()), ("bn.running_var", unbiased)] {
+            for (name, stat) in [
+                ("bn.running_mean", mean.detach()),
+                ("bn.running_var", unbiased),
+            ] {
                 let run = &self.vars[name];
                 let next = ((run.as_tensor() * (1.0 - BN_MOMENTUM))?
                     + (stat.flatten_all()? * BN_MOMENTUM)?)?;
@@ -265,7 +268,8 @@ impl CnnLstm {
     }
 
     fn input_projection(&self, l: usize, x: &Tensor) -> candle_core::Result<Tensor> {
-        let bias = (self.p(&format!("lstm.{l}.bias_ih"))? + self.p(&format!("lstm.{l}.bias_hh"))?)?;
+        let bias =
+            (self.p(&format!("lstm.{l}.bias_ih"))? + self.p(&format!("lstm.{l}.bias_hh"))?)?;
         x.matmul(&self.p(&format!("lstm.{l}.weight_ih"))?.t()?)?
             .broadcast_add(&bias)
     }
@@ -283,7 +287,12 @@ impl CnnLstm {
 
     /// [`CnnLstm::forward`] with a choice of LSTM implementation (for benchmarks and
     /// cross-checks; both compute the same function).
-    pub fn forward_with(&self, x: &Tensor, train: bool, lstm: LstmImpl) -> candle_core::Result<Tensor> {
+    pub fn forward_with(
+        &self,
+        x: &Tensor,
+        train: bool,
+        lstm: LstmImpl,
+    ) -> candle_core::Result<Tensor> {
         let (b, t, d) = x.dims3()?;
         if d != INPUTS {
             candle_core::bail!("network input has {d} values per step, expected {INPUTS}");
@@ -308,7 +317,10 @@ impl CnnLstm {
         let vm = candle_nn::VarMap::new();
         if let Ok(mut data) = vm.data().lock() {
             for p in ["weight_ih", "weight_hh", "bias_ih", "bias_hh"] {
-                data.insert(format!("{p}_l{l}"), self.vars[&format!("lstm.{l}.{p}")].clone());
+                data.insert(
+                    format!("{p}_l{l}"),
+                    self.vars[&format!("lstm.{l}.{p}")].clone(),
+                );
             }
         }
         let vb = candle_nn::VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu);
@@ -343,11 +355,18 @@ impl CnnLstm {
 
     /// One step: normalised input (10) → normalised prediction (9), advancing `state`.
     /// Batch norm uses its running statistics.
-    pub fn step(&self, state: &mut Stepper, x: &[f32; INPUTS]) -> candle_core::Result<[f32; TARGETS]> {
+    pub fn step(
+        &self,
+        state: &mut Stepper,
+        x: &[f32; INPUTS],
+    ) -> candle_core::Result<[f32; TARGETS]> {
         let xt = Tensor::from_slice(x, (1, INPUTS), &Device::Cpu)?;
         let mut h = self.features(&xt, false)?;
         for l in 0..self.cfg.layers {
-            let xproj = self.input_projection(l, &h)?.flatten_all()?.to_vec1::<f32>()?;
+            let xproj = self
+                .input_projection(l, &h)?
+                .flatten_all()?
+                .to_vec1::<f32>()?;
             let hl = state.states[l].step(&xproj, &state.w_hh[l]);
             h = Tensor::from_slice(hl, (1, self.cfg.hidden), &Device::Cpu)?;
         }
@@ -385,5 +404,182 @@ impl Stepper {
         for s in &mut self.states {
             s.reset();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    const TINY: CnnLstmConfig = CnnLstmConfig {
+        conv_channels: 2,
+        kernel: 2,
+        hidden: 3,
+        layers: 1,
+    };
+
+    /// Parameters by formula, so an independent implementation can rebuild them.
+    fn tiny() -> CnnLstm {
+        let mut tensors = BTreeMap::new();
+        for (off, (name, shape, _)) in TINY.tensor_specs().into_iter().enumerate() {
+            let n: usize = shape.iter().product();
+            let v: Vec<f32> = (0..n)
+                .map(|i| {
+                    let i = i as f64;
+                    (match name.as_str() {
+                        "bn.running_var" => 0.8 + 0.1 * i,
+                        "bn.running_mean" => 0.05 * i - 0.02,
+                        "bn.weight" => 1.0 + 0.1 * i,
+                        "bn.bias" => 0.03 * i,
+                        _ => 0.5 * (0.37 * (i + 1.0) + off as f64).sin(),
+                    }) as f32
+                })
+                .collect();
+            tensors.insert(
+                name,
+                Tensor::from_vec(v, shape, &Device::Cpu).expect("tensor"),
+            );
+        }
+        CnnLstm::from_tensors(TINY, tensors).expect("tiny network")
+    }
+
+    fn tiny_input(t_len: usize) -> Vec<[f32; INPUTS]> {
+        (0..t_len)
+            .map(|t| {
+                std::array::from_fn(|d| {
+                    (0.5 + 0.4 * (0.9 * t as f64 + 0.31 * d as f64).sin()) as f32
+                })
+            })
+            .collect()
+    }
+
+    /// Computed with NumPy in float64 from the paper's equations and PyTorch's LSTM
+    /// definition (conv over joints → eval-mode batch norm → ReLU → [features, freq] →
+    /// LSTM → linear), independently of Candle and of this crate.
+    const NUMPY_REFERENCE: [[f64; 9]; 4] = [
+        [
+            -0.636848948,
+            -0.469844000,
+            -0.139661208,
+            0.130729119,
+            0.213853977,
+            0.195925461,
+            0.256922843,
+            0.449029486,
+            0.622441791,
+        ],
+        [
+            -0.687391095,
+            -0.501361768,
+            -0.117148539,
+            0.182267923,
+            0.237175953,
+            0.165127428,
+            0.206211466,
+            0.434728725,
+            0.660435171,
+        ],
+        [
+            -0.709286175,
+            -0.519006555,
+            -0.110945374,
+            0.205429327,
+            0.251570758,
+            0.154767656,
+            0.182603477,
+            0.424093368,
+            0.674584892,
+        ],
+        [
+            -0.692737706,
+            -0.512264519,
+            -0.121497995,
+            0.189302602,
+            0.247781511,
+            0.167524516,
+            0.197737694,
+            0.424795715,
+            0.660075289,
+        ],
+    ];
+
+    #[test]
+    fn a_tiny_network_matches_an_independent_numpy_forward_pass() {
+        let net = tiny();
+        let x: Vec<f32> = tiny_input(4).concat();
+        let y = net
+            .forward(
+                &Tensor::from_vec(x, (1, 4, INPUTS), &Device::Cpu).expect("x"),
+                false,
+            )
+            .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
+            .expect("forward");
+        for t in 0..4 {
+            for j in 0..9 {
+                let (got, want) = (y[t * 9 + j] as f64, NUMPY_REFERENCE[t][j]);
+                assert!(
+                    (got - want).abs() < 2e-6,
+                    "step {t} output {j}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn stepping_gives_the_whole_sequence_and_candle_nn_agrees() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for cfg in [
+            CnnLstmConfig::default(),
+            CnnLstmConfig {
+                layers: 2,
+                hidden: 8,
+                conv_channels: 9,
+                kernel: 1,
+            },
+        ] {
+            let net = CnnLstm::init(cfg, &mut rng).expect("init");
+            let inputs = tiny_input(60);
+            let x = Tensor::from_vec(inputs.concat(), (1, 60, INPUTS), &Device::Cpu).expect("x");
+            let whole = net
+                .forward(&x, false)
+                .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
+                .expect("fwd");
+            let stock = net
+                .forward_with(&x, false, LstmImpl::CandleNn)
+                .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
+                .expect("candle-nn");
+            let mut st = net.stepper().expect("stepper");
+            for (t, xt) in inputs.iter().enumerate() {
+                let y = net.step(&mut st, xt).expect("step");
+                for j in 0..TARGETS {
+                    let w = whole[t * TARGETS + j];
+                    assert!(
+                        (y[j] - w).abs() < 1e-5,
+                        "{cfg:?} step {t} output {j}: {} vs {w}",
+                        y[j]
+                    );
+                    assert!(
+                        (stock[t * TARGETS + j] - w).abs() < 1e-5,
+                        "candle-nn differs at {t}/{j}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shapes_that_do_not_fit_the_architecture_are_refused() {
+        let mut t = tiny().tensors();
+        t.insert(
+            "head.bias".into(),
+            Tensor::zeros(8, DType::F32, &Device::Cpu).expect("t"),
+        );
+        let e = CnnLstm::from_tensors(TINY, t).expect_err("wrong shape");
+        assert!(e.to_string().contains("head.bias"), "{e}");
+        let mut t = tiny().tensors();
+        t.remove("lstm.0.weight_hh");
+        assert!(CnnLstm::from_tensors(TINY, t).is_err());
+        assert!(CnnLstmConfig { kernel: 4, ..TINY }.validate().is_err());
     }
 }

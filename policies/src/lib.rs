@@ -7,13 +7,17 @@
 //! real master (`θ_cmd = θ̂_m`, `θ̇_cmd = θ̂̇_m`, `τ_cmd = −τ̂_m`). This crate depends on
 //! neither backend.
 
-pub mod cnn_lstm;
+pub mod baselines;
 pub mod bench;
+pub mod cnn_lstm;
 pub mod dataset;
 pub mod lstm;
 pub mod model;
 pub mod train;
 pub mod training_data;
+
+#[cfg(test)]
+mod testdata;
 
 use control::JointState;
 

@@ -471,11 +471,17 @@ mod tests {
         for (name, v) in [("xproj", &xproj), ("W_hh", &w_hh)] {
             let a = g_fused.get(v).expect("grad");
             let r = g_ref.get(v).expect("grad");
-            let scale = r.abs().and_then(|x| x.max_all()?.to_scalar::<f32>()).expect("max");
+            let scale = r
+                .abs()
+                .and_then(|x| x.max_all()?.to_scalar::<f32>())
+                .expect("max");
             let err = (a - r)
                 .and_then(|d| d.abs()?.max_all()?.to_scalar::<f32>())
                 .expect("diff");
-            assert!(err < 1e-4 * scale.max(1.0), "∂L/∂{name} differs by {err} (scale {scale})");
+            assert!(
+                err < 1e-4 * scale.max(1.0),
+                "∂L/∂{name} differs by {err} (scale {scale})"
+            );
         }
     }
 
@@ -488,8 +494,14 @@ mod tests {
         let seq = lstm_sequence(&xproj, &w_hh)
             .and_then(|s| s.flatten_all()?.to_vec1::<f32>())
             .expect("sequence");
-        let x = xproj.flatten_all().and_then(|x| x.to_vec1::<f32>()).expect("x");
-        let w = w_hh.flatten_all().and_then(|x| x.to_vec1::<f32>()).expect("w");
+        let x = xproj
+            .flatten_all()
+            .and_then(|x| x.to_vec1::<f32>())
+            .expect("x");
+        let w = w_hh
+            .flatten_all()
+            .and_then(|x| x.to_vec1::<f32>())
+            .expect("w");
         let mut state = LstmState::new(hd);
         for k in 0..t {
             let h = state.step(&x[k * 4 * hd..(k + 1) * 4 * hd], &w).to_vec();
@@ -505,23 +517,26 @@ mod tests {
     fn the_strided_product_matches_a_plain_triple_loop() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         for (m, n, k) in [(9, 7, 11), (3, 24, 6), (5, 6, 24), (24, 6, 115), (1, 20, 5)] {
-        let a: Vec<f32> = (0..m * k).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        let b: Vec<f32> = (0..k * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        for (a_t, b_t) in [(false, false), (true, false), (false, true), (true, true)] {
-            let mut c = vec![0.5f32; m * n];
-            gemm(m, n, k, &a, a_t, &b, b_t, 1.0, &mut c);
-            for i in 0..m {
-                for j in 0..n {
-                    let mut s = 0.5f32;
-                    for l in 0..k {
-                        let av = if a_t { a[l * m + i] } else { a[i * k + l] };
-                        let bv = if b_t { b[j * k + l] } else { b[l * n + j] };
-                        s += av * bv;
+            let a: Vec<f32> = (0..m * k).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let b: Vec<f32> = (0..k * n).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            for (a_t, b_t) in [(false, false), (true, false), (false, true), (true, true)] {
+                let mut c = vec![0.5f32; m * n];
+                gemm(m, n, k, &a, a_t, &b, b_t, 1.0, &mut c);
+                for i in 0..m {
+                    for j in 0..n {
+                        let mut s = 0.5f32;
+                        for l in 0..k {
+                            let av = if a_t { a[l * m + i] } else { a[i * k + l] };
+                            let bv = if b_t { b[j * k + l] } else { b[l * n + j] };
+                            s += av * bv;
+                        }
+                        assert!(
+                            (c[i * n + j] - s).abs() < 1e-4,
+                            "{m}x{n}x{k} {a_t} {b_t} ({i},{j})"
+                        );
                     }
-                    assert!((c[i * n + j] - s).abs() < 1e-4, "{m}x{n}x{k} {a_t} {b_t} ({i},{j})");
                 }
             }
-        }
         }
     }
 }

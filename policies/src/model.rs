@@ -144,7 +144,10 @@ fn check_norm(norm: &MinMax, n: usize, what: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), ModelError> {
+fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), ModelError> {
     let partial = path.with_extension("partial");
     write(&partial).map_err(|msg| ModelError::Weights {
         path: partial.clone(),

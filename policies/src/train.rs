@@ -76,7 +76,10 @@ impl TrainConfig {
             return Err("batch = 0: expected at least 1".into());
         }
         if self.window < 2 {
-            return Err(format!("window = {}: expected at least 2 steps", self.window));
+            return Err(format!(
+                "window = {}: expected at least 2 steps",
+                self.window
+            ));
         }
         if !(self.learning_rate > 0.0 && self.learning_rate < 1.0) {
             return Err(format!(
@@ -179,7 +182,9 @@ pub enum TrainError {
         loss: f64,
     },
     /// Stopped by the caller after checkpointing `epoch`.
-    #[error("interrupted after epoch {epoch}; the checkpoint in {checkpoint} resumes it (--resume)")]
+    #[error(
+        "interrupted after epoch {epoch}; the checkpoint in {checkpoint} resumes it (--resume)"
+    )]
     Interrupted {
         /// Last completed epoch.
         epoch: usize,
@@ -224,7 +229,10 @@ impl Adam {
         })
     }
 
-    pub(crate) fn update(&mut self, grads: &candle_core::backprop::GradStore) -> candle_core::Result<()> {
+    pub(crate) fn update(
+        &mut self,
+        grads: &candle_core::backprop::GradStore,
+    ) -> candle_core::Result<()> {
         self.step += 1;
         let t = self.step as i32;
         let (c1, c2) = (1.0 - BETA1.powi(t), 1.0 - BETA2.powi(t));
@@ -257,7 +265,11 @@ impl Adam {
                     return Err(format!("optimizer state lacks `{key}`"));
                 };
                 if x.dims() != var.dims() {
-                    return Err(format!("optimizer state `{key}` has shape {:?}, expected {:?}", x.dims(), var.dims()));
+                    return Err(format!(
+                        "optimizer state `{key}` has shape {:?}, expected {:?}",
+                        x.dims(),
+                        var.dims()
+                    ));
                 }
                 *slot = x;
             }
@@ -296,7 +308,12 @@ struct Prepared {
     val: Vec<usize>,
 }
 
-fn prepare(seqs: &[Sequence], inorm: &MinMax, tnorm: &MinMax, cfg: &TrainConfig) -> Result<Prepared, TrainError> {
+fn prepare(
+    seqs: &[Sequence],
+    inorm: &MinMax,
+    tnorm: &MinMax,
+    cfg: &TrainConfig,
+) -> Result<Prepared, TrainError> {
     let mut p = Prepared {
         x: Vec::new(),
         y: Vec::new(),
@@ -323,7 +340,11 @@ fn prepare(seqs: &[Sequence], inorm: &MinMax, tnorm: &MinMax, cfg: &TrainConfig)
     Ok(p)
 }
 
-fn batch_tensors(p: &Prepared, windows: &[(usize, usize)], w: usize) -> candle_core::Result<(Tensor, Tensor)> {
+fn batch_tensors(
+    p: &Prepared,
+    windows: &[(usize, usize)],
+    w: usize,
+) -> candle_core::Result<(Tensor, Tensor)> {
     let mut xs = Vec::with_capacity(windows.len() * w * INPUTS);
     let mut ys = Vec::with_capacity(windows.len() * w * TARGETS);
     for &(s, start) in windows {
@@ -357,7 +378,11 @@ fn validation_loss(net: &CnnLstm, p: &Prepared) -> candle_core::Result<Option<f6
     Ok(Some(sum / count as f64))
 }
 
-fn draw_windows(p: &Prepared, cfg: &TrainConfig, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<(usize, usize)> {
+fn draw_windows(
+    p: &Prepared,
+    cfg: &TrainConfig,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Vec<(usize, usize)> {
     use rand::Rng;
     (0..cfg.batch)
         .map(|_| {
@@ -368,7 +393,9 @@ fn draw_windows(p: &Prepared, cfg: &TrainConfig, rng: &mut rand_chacha::ChaCha8R
 }
 
 fn is_empty_dir(dir: &Path) -> bool {
-    std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(true)
+    std::fs::read_dir(dir)
+        .map(|mut d| d.next().is_none())
+        .unwrap_or(true)
 }
 
 /// The outcome of a finished run.
@@ -432,7 +459,10 @@ pub fn train(
             )));
         }
         if state.dataset_fingerprint != fingerprint {
-            return Err(bad(format!("the dataset in {} is not the one it was trained on", data.display())));
+            return Err(bad(format!(
+                "the dataset in {} is not the one it was trained on",
+                data.display()
+            )));
         }
         if state.epoch >= cfg.epochs {
             return Err(bad(format!(
@@ -460,7 +490,11 @@ pub fn train(
         // keep the rows up to the checkpoint
         if let Ok(text) = std::fs::read_to_string(&loss_path) {
             for line in text.lines().skip(1) {
-                let epoch: usize = line.split(',').next().and_then(|e| e.parse().ok()).unwrap_or(usize::MAX);
+                let epoch: usize = line
+                    .split(',')
+                    .next()
+                    .and_then(|e| e.parse().ok())
+                    .unwrap_or(usize::MAX);
                 if epoch < first_epoch {
                     loss_rows.push_str(line);
                     loss_rows.push('\n');
@@ -501,7 +535,12 @@ pub fn train(
             wall_s,
         },
     };
-    let checkpoint = |net: &CnnLstm, adam: &Adam, epoch: usize, last, elapsed_s: f64| -> Result<(), TrainError> {
+    let checkpoint = |net: &CnnLstm,
+                      adam: &Adam,
+                      epoch: usize,
+                      last,
+                      elapsed_s: f64|
+     -> Result<(), TrainError> {
         model::save(&ckpt, net, &model_config(epoch, last, elapsed_s))?;
         let opt_path = ckpt.join(OPTIMIZER_FILE);
         let partial = opt_path.with_extension("partial");
@@ -516,7 +555,8 @@ pub fn train(
             last,
         };
         let path = ckpt.join(STATE_FILE);
-        let json = serde_json::to_string_pretty(&state).map_err(|e| TrainError::Config(e.to_string()))?;
+        let json =
+            serde_json::to_string_pretty(&state).map_err(|e| TrainError::Config(e.to_string()))?;
         std::fs::write(path.with_extension("partial"), json).map_err(io(&path))?;
         std::fs::rename(path.with_extension("partial"), &path).map_err(io(&path))
     };
@@ -588,4 +628,233 @@ pub fn train(
         model: config,
         history,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testdata;
+
+    fn swings(name: &str) -> PathBuf {
+        let (dir, mut w) = testdata::writer(name);
+        for (i, f) in [0.8, 1.3, 1.9].into_iter().enumerate() {
+            testdata::add_swing(&mut w, i, f, 3000);
+        }
+        dir
+    }
+
+    fn tiny(epochs: usize) -> TrainConfig {
+        TrainConfig {
+            architecture: CnnLstmConfig {
+                conv_channels: 4,
+                kernel: 3,
+                hidden: 12,
+                layers: 1,
+            },
+            epochs,
+            batch: 16,
+            window: 40,
+            learning_rate: 1e-2,
+            seed: 3,
+            val_fraction: 0.2,
+            checkpoint_every: 5,
+        }
+    }
+
+    fn out_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("simbench-train-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn go(
+        data: &Path,
+        out: &Path,
+        cfg: &TrainConfig,
+        resume: bool,
+    ) -> Result<TrainOutcome, TrainError> {
+        train(data, out, cfg, resume, false, |_| ControlFlow::Continue(()))
+    }
+
+    #[test]
+    fn training_on_a_small_synthetic_task_drives_the_loss_down_tenfold() {
+        let data = swings("drop");
+        let out = out_dir("drop");
+        let r = go(&data, &out, &tiny(60), false).expect("train");
+        let first = r.history[0].train_loss;
+        let last = r.history.last().expect("epochs").train_loss;
+        assert!(last < first / 10.0, "loss {first} → {last}");
+        let val = r
+            .model
+            .training
+            .final_val_loss
+            .expect("validation held out");
+        assert!(
+            val < first / 10.0,
+            "validation loss {val} vs first training loss {first}"
+        );
+        let csv = std::fs::read_to_string(out.join(LOSS_FILE)).expect("loss.csv");
+        assert_eq!(csv.lines().count(), 61, "header + one row per epoch");
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_model_and_resuming_matches_an_uninterrupted_run() {
+        let data = swings("repro");
+        let weights = |d: &Path| std::fs::read(d.join(model::WEIGHTS_FILE)).expect("weights");
+        let (a, b, c) = (out_dir("repro-a"), out_dir("repro-b"), out_dir("repro-c"));
+        go(&data, &a, &tiny(10), false).expect("a");
+        go(&data, &b, &tiny(10), false).expect("b");
+        assert_eq!(weights(&a), weights(&b), "same seed, same data, same bytes");
+        // 5 epochs, then resumed to 10
+        go(&data, &c, &tiny(5), false).expect("c to 5");
+        let r = go(&data, &c, &tiny(10), true).expect("c resumed");
+        assert_eq!(r.history.first().map(|h| h.epoch), Some(6));
+        assert_eq!(
+            weights(&a),
+            weights(&c),
+            "a resumed run is the uninterrupted run"
+        );
+        let csv = std::fs::read_to_string(c.join(LOSS_FILE)).expect("loss.csv");
+        assert_eq!(csv.lines().count(), 11);
+        // another seed is another model
+        let d = out_dir("repro-d");
+        go(
+            &data,
+            &d,
+            &TrainConfig {
+                seed: 4,
+                ..tiny(10)
+            },
+            false,
+        )
+        .expect("d");
+        assert_ne!(weights(&a), weights(&d));
+    }
+
+    #[test]
+    fn an_interrupted_run_checkpoints_and_says_how_to_resume() {
+        let data = swings("interrupt");
+        let out = out_dir("interrupt");
+        let mut epochs = 0;
+        let e = train(&data, &out, &tiny(50), false, false, |ev| {
+            if let TrainEvent::Epoch(_) = ev {
+                epochs += 1;
+            }
+            if epochs == 3 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .expect_err("interrupted");
+        assert!(matches!(e, TrainError::Interrupted { epoch: 3, .. }), "{e}");
+        assert!(e.to_string().contains("--resume"), "{e}");
+        let r = go(&data, &out, &tiny(4), true).expect("resume");
+        assert_eq!(r.history.len(), 1);
+        // a non-empty output directory is not overwritten by a fresh run
+        let e = go(&data, &out, &tiny(4), false).expect_err("exists");
+        assert!(matches!(e, TrainError::Exists(_)), "{e}");
+        // nor resumed with other settings
+        let e = go(
+            &data,
+            &out,
+            &TrainConfig {
+                batch: 8,
+                ..tiny(8)
+            },
+            true,
+        )
+        .expect_err("mismatch");
+        assert!(e.to_string().contains("only --epochs"), "{e}");
+    }
+
+    #[test]
+    fn a_saved_model_loads_bit_for_bit_and_a_damaged_one_is_refused() {
+        let data = swings("saveload");
+        let out = out_dir("saveload");
+        go(&data, &out, &tiny(2), false).expect("train");
+        let (a, cfg) = model::load(&out).expect("load");
+        let (b, _) = model::load(&out).expect("load again");
+        let x = Tensor::from_vec(
+            (0..2 * 30 * INPUTS)
+                .map(|i| ((i as f32) * 0.01).sin())
+                .collect::<Vec<f32>>(),
+            (2, 30, INPUTS),
+            &Device::Cpu,
+        )
+        .expect("x");
+        let ya = a
+            .forward(&x, false)
+            .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
+            .expect("a");
+        let yb = b
+            .forward(&x, false)
+            .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
+            .expect("b");
+        assert!(ya.iter().zip(&yb).all(|(p, q)| p.to_bits() == q.to_bits()));
+        // the in-memory network that was saved gives the same bits too
+        let copy = out_dir("saveload-copy");
+        model::save(&copy, &a, &cfg).expect("save");
+        assert_eq!(
+            std::fs::read(copy.join(model::WEIGHTS_FILE)).expect("w"),
+            std::fs::read(out.join(model::WEIGHTS_FILE)).expect("w")
+        );
+
+        let weights = copy.join(model::WEIGHTS_FILE);
+        let bytes = std::fs::read(&weights).expect("w");
+        std::fs::write(&weights, &bytes[..bytes.len() / 2]).expect("truncate");
+        let e = model::load(&copy).expect_err("truncated");
+        assert!(matches!(e, ModelError::Weights { .. }), "{e}");
+
+        let config = copy.join(model::CONFIG_FILE);
+        let text = std::fs::read_to_string(out.join(model::CONFIG_FILE)).expect("c");
+        std::fs::write(&weights, &bytes).expect("restore");
+        std::fs::write(&config, text.replace("\"hidden\": 12", "\"hidden\": 13")).expect("edit");
+        let e = model::load(&copy).expect_err("other architecture");
+        assert!(
+            e.to_string().contains("expected [52, 13]") || e.to_string().contains("shape"),
+            "{e}"
+        );
+        std::fs::write(&config, "{ not json").expect("garble");
+        let e = model::load(&copy).expect_err("garbled");
+        assert!(matches!(e, ModelError::Config { .. }), "{e}");
+        std::fs::write(&config, text.replace(model::MODEL_FORMAT, "something-else")).expect("edit");
+        assert!(model::load(&copy)
+            .expect_err("format")
+            .to_string()
+            .contains("format"));
+    }
+
+    #[test]
+    fn unusable_data_is_a_clear_error() {
+        let out = out_dir("baddata");
+        let (empty, _w) = testdata::writer("empty");
+        let e = go(&empty, &out, &tiny(1), false).expect_err("empty");
+        assert!(e.to_string().contains("no episodes"), "{e}");
+        let e = go(Path::new("/nonexistent/simbench"), &out, &tiny(1), false).expect_err("missing");
+        assert!(e.to_string().contains("manifest.json"), "{e}");
+        let data = swings("window");
+        let e = go(
+            &data,
+            &out,
+            &TrainConfig {
+                window: 500,
+                ..tiny(1)
+            },
+            false,
+        )
+        .expect_err("window");
+        assert!(e.to_string().contains("window of 500 steps"), "{e}");
+        let e = go(
+            &data,
+            &out,
+            &TrainConfig {
+                learning_rate: -1.0,
+                ..tiny(1)
+            },
+            false,
+        )
+        .expect_err("lr");
+        assert!(e.to_string().contains("learning rate"), "{e}");
+    }
 }

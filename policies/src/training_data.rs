@@ -18,7 +18,7 @@ pub const INPUTS: usize = 10;
 /// Targets per step: master θ1..3, θ̇1..3, τ1..3.
 pub const TARGETS: usize = 9;
 
-const SLAVE: [&str; 9] = [
+pub(crate) const SLAVE: [&str; 9] = [
     "slave_theta1_rad",
     "slave_theta2_rad",
     "slave_theta3_rad",
@@ -29,7 +29,7 @@ const SLAVE: [&str; 9] = [
     "slave_tau2_nm",
     "slave_tau3_nm",
 ];
-const MASTER: [&str; 9] = [
+pub(crate) const MASTER: [&str; 9] = [
     "master_theta1_rad",
     "master_theta2_rad",
     "master_theta3_rad",
@@ -240,54 +240,9 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::{ColumnSpec, DatasetWriter, EpisodeEntry, FORMAT, FORMAT_VERSION};
 
-    /// A synthetic dataset whose master θ1 is the time itself, so "one step later" is
-    /// checkable exactly.
     fn dataset(name: &str, rows: usize) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("simbench-td-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let names: Vec<String> = std::iter::once("time_s")
-            .chain(SLAVE.iter().copied())
-            .chain(MASTER.iter().copied())
-            .map(str::to_owned)
-            .collect();
-        let manifest = Manifest {
-            format: FORMAT.into(),
-            format_version: FORMAT_VERSION,
-            software_version: "test".into(),
-            sample_rate_hz: 1000.0,
-            schema: names
-                .iter()
-                .map(|n| ColumnSpec {
-                    name: n.clone(),
-                    unit: "-".into(),
-                    description: String::new(),
-                })
-                .collect(),
-            scenario: serde_json::Value::Null,
-            episodes: vec![],
-        };
-        let mut w = DatasetWriter::create(&dir, manifest, false).expect("create");
-        let mut ep = Episode::with_columns(&names);
-        for k in 0..rows {
-            let t = k as f64 * 1e-3;
-            let mut row = vec![t];
-            row.extend((0..9).map(|i| (t * (i + 1) as f64).sin()));
-            row.extend((0..9).map(|i| if i == 0 { t } else { -(i as f64) }));
-            ep.push_row(&row);
-        }
-        let entry = EpisodeEntry {
-            file: "episode_000.parquet".into(),
-            rows,
-            freq_cmd_hz: 1.2,
-            height_m: 0.056,
-            seed: 0,
-            label_freq_hz: 1.21,
-            extra: Default::default(),
-        };
-        w.add(&ep, entry).expect("add");
-        dir
+        crate::testdata::dataset(name, rows)
     }
 
     #[test]

@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
-use crate::{bench, bode, collect, dataset_plot, plot, record, replay, task, teleop, training};
+use crate::{
+    bench, bode, collect, dataset_plot, plot, record, replay, sweep, sweep_report, task, teleop,
+    training,
+};
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
 /// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
@@ -44,6 +47,10 @@ enum Command {
     Collect(CollectArgs),
     /// Train the CNN-LSTM on a demonstration dataset (paper §III-B).
     Train(TrainArgs),
+    /// Headless success-rate sweep over frequency commands, heights and methods (§IV-C–E).
+    Sweep(SweepArgs),
+    /// Merge the results of sweep shards (`sweep --shard K/N`) into one report.
+    Merge(MergeArgs),
     /// The preliminary experiment (§IV-B): replay a fast demonstration's master vs slave responses.
     Replay(ReplayArgs),
     /// Figures of a dataset or a run.
@@ -51,6 +58,50 @@ enum Command {
         #[command(subcommand)]
         what: PlotCommand,
     },
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// Sweep grid. Default: scenarios/sweep-erase.toml (the paper's 450 erasing trials).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Output directory (results.csv, summary.json, report.md, figures).
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// Trials per condition; overrides the grid (1 gives the reduced sweep CI runs).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Methods, comma-separated (nn, motion-copy, slave-replay, scripted, or a model directory); override the grid.
+    #[arg(long, value_delimiter = ',')]
+    methods: Option<Vec<String>>,
+    /// Run only shard K of N (trials with index % N = K − 1); merge the shards with `simbench merge`.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Trials simulated in parallel.
+    #[arg(long, default_value_t = default_jobs())]
+    jobs: usize,
+    /// Device file.
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// Shard directories written by `simbench sweep --shard K/N`.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output directory for the merged results and report.
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// Device file (for the report's traces).
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -361,6 +412,82 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => run_plot_dataset(args),
         Command::Replay(args) => run_replay(args),
         Command::Train(args) => run_train(args),
+        Command::Sweep(args) => run_sweep(args),
+        Command::Merge(args) => run_merge(args),
+    }
+}
+
+fn summary_text(s: &sweep_report::Summary, out: &Path) -> String {
+    let mut text = format!(
+        "{} trials of {} → {}\n",
+        s.trials,
+        s.task,
+        out.join("report.md").display()
+    );
+    for (m, r) in &s.methods {
+        text += &format!(
+            "  {m:<14} success {:5.1} % ({}/{})  freq error in the demonstrations' range ≤ {:.1} %\n",
+            100.0 * r.overall.rate,
+            r.overall.successes,
+            r.overall.trials,
+            100.0 * r.max_rel_freq_error_in_range
+        );
+    }
+    text
+}
+
+fn run_sweep(a: SweepArgs) -> anyhow::Result<()> {
+    let path = a
+        .grid
+        .clone()
+        .unwrap_or_else(|| task::scenarios_dir().join("sweep-erase.toml"));
+    let mut grid = sweep::SweepGrid::load(&path)?;
+    if let Some(t) = a.trials {
+        grid.trials = t;
+    }
+    if let Some(m) = &a.methods {
+        grid.methods = m.clone();
+    }
+    grid.validate()?;
+    let shard: Option<sweep::Shard> = a.shard.as_deref().map(str::parse).transpose()?;
+    if a.jobs == 0 {
+        bail!("--jobs 0: expected at least one thread");
+    }
+    let device = sim::DeviceParams::load(&a.device)?;
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let start = std::time::Instant::now();
+    let rows = sweep::run(&grid, &device, shard, a.jobs, &a.out, progress)?;
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(s) = shard {
+        return emit(&format!(
+            "shard {}/{}: {} trials in {wall:.1} s → {}; merge the shards with `simbench merge`\n",
+            s.k,
+            s.n,
+            rows.len(),
+            a.out.join(sweep::RESULTS_FILE).display()
+        ));
+    }
+    let summary = sweep_report::write(&grid, &rows, &device, &a.out, Some(wall))?;
+    if a.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&summary)?))
+    } else {
+        emit(
+            &(summary_text(&summary, &a.out)
+                + &format!("  wall time {wall:.1} s on {} threads\n", a.jobs)),
+        )
+    }
+}
+
+fn run_merge(a: MergeArgs) -> anyhow::Result<()> {
+    let (grid, rows) = sweep::merge(&a.shards)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    sweep::write_results(&a.out.join(sweep::RESULTS_FILE), &rows)?;
+    let device = sim::DeviceParams::load(&a.device)?;
+    let summary = sweep_report::write(&grid, &rows, &device, &a.out, None)?;
+    if a.json {
+        emit(&format!("{}\n", serde_json::to_string_pretty(&summary)?))
+    } else {
+        emit(&summary_text(&summary, &a.out))
     }
 }
 
@@ -866,7 +993,7 @@ fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()> {
     } else {
         "simbench_slice"
     })?;
-    let report = task::run(
+    let (report, _) = task::run(
         &scenario,
         &device,
         &policy,

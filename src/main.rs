@@ -15,6 +15,8 @@ mod plot;
 mod record;
 mod replay;
 mod rigloop;
+mod sweep;
+mod sweep_report;
 mod task;
 mod teleop;
 mod training;

@@ -270,7 +270,7 @@ pub struct SliceReport {
     pub motion: MotionSummary,
 }
 
-/// Runs one trial of `scenario` (an erase or a slice).
+/// Runs one trial of `scenario` (an erase or a slice); returns its report and log.
 pub fn run(
     scenario: &Scenario,
     device: &DeviceParams,
@@ -279,7 +279,7 @@ pub fn run(
     seed: u64,
     cache: &DriverCache,
     rec: Option<&Recorder>,
-) -> anyhow::Result<TaskReport> {
+) -> anyhow::Result<(TaskReport, trial::TrialLog)> {
     if let Some(r) = rec {
         r.describe(
             "run/config",
@@ -296,16 +296,19 @@ pub fn run(
                 scripted(&reach, erase.line.nominal_shoulder_rad, freq, script)
             })?;
             let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
-            Ok(TaskReport::Erase(EraseReport {
-                task: "erase",
-                policy: policy.name(),
-                height_cm: (100.0 * erase.paper_height_m * 1e6).round() / 1e6,
-                freq_cmd_hz: freq,
-                duration_s: duration,
-                seed,
-                metrics: rig.env().metrics(),
-                motion: log.summary(),
-            }))
+            Ok((
+                TaskReport::Erase(EraseReport {
+                    task: "erase",
+                    policy: policy.name(),
+                    height_cm: (100.0 * erase.paper_height_m * 1e6).round() / 1e6,
+                    freq_cmd_hz: freq,
+                    duration_s: duration,
+                    seed,
+                    metrics: rig.env().metrics(),
+                    motion: log.summary(),
+                }),
+                log,
+            ))
         }
         Scenario::Slice { slice, .. } => {
             let rig = tasks::slicer_rig(device.clone(), slice, seed)?;
@@ -314,15 +317,18 @@ pub fn run(
                 scripted(&reach, slice.nominal_shoulder_rad, freq, script)
             })?;
             let (rig, log) = run_recorded(rig, driver.as_mut(), freq, duration, rec)?;
-            Ok(TaskReport::Slice(SliceReport {
-                task: "slice",
-                policy: policy.name(),
-                freq_cmd_hz: freq,
-                duration_s: duration,
-                seed,
-                metrics: rig.env().metrics(),
-                motion: log.summary(),
-            }))
+            Ok((
+                TaskReport::Slice(SliceReport {
+                    task: "slice",
+                    policy: policy.name(),
+                    freq_cmd_hz: freq,
+                    duration_s: duration,
+                    seed,
+                    metrics: rig.env().metrics(),
+                    motion: log.summary(),
+                }),
+                log,
+            ))
         }
     }
 }

@@ -22,7 +22,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::lstm::{lstm_sequence, LstmState};
+use crate::lstm::{lstm_layer, LstmState};
 use crate::training_data::{INPUTS, TARGETS};
 
 /// Slave values per step (θ, θ̇, τ of three joints).
@@ -301,8 +301,14 @@ impl CnnLstm {
         for l in 0..self.cfg.layers {
             let seq = match lstm {
                 LstmImpl::Fused => {
-                    let xproj = self.input_projection(l, &h)?.reshape((b, t, ()))?;
-                    lstm_sequence(&xproj, self.p(&format!("lstm.{l}.weight_hh"))?)?
+                    let p = |n: &str| self.p(&format!("lstm.{l}.{n}"));
+                    lstm_layer(
+                        &h.reshape((b, t, ()))?,
+                        p("weight_ih")?,
+                        p("weight_hh")?,
+                        p("bias_ih")?,
+                        p("bias_hh")?,
+                    )?
                 }
                 LstmImpl::CandleNn => self.candle_nn_layer(l, &h.reshape((b, t, ()))?)?,
             };

@@ -2,9 +2,10 @@
 //! with a hand-written forward and backward (backprop through time), instead of the
 //! hundreds of small autograd nodes that `candle_nn::lstm` + `seq` unroll into.
 //!
-//! The input projection `x·W_ihᵀ + b` for all steps is one ordinary Candle matmul
-//! outside the op (autograd handles it); the op takes that projection and `W_hh` and
-//! returns every hidden state. Conventions are PyTorch's: gate order i, f, g, o,
+//! The op takes the layer's input sequence and its weights and returns every hidden
+//! state; inside, each chunk of the batch does its input projection `x·W_ihᵀ + b` for
+//! all steps in one product, then the recurrence. Conventions are PyTorch's: gate order
+//! i, f, g, o,
 //!
 //! ```text
 //! z_t = xproj_t + W_hh·h_{t-1}      i, f, o = σ(z_i, z_f, z_o)   g = tanh(z_g)
@@ -18,7 +19,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use candle_core::{CpuStorage, CustomOp2, Layout, Shape, Tensor};
+use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
 /// Batch rows per work unit of the fused op.
 pub const CHUNK_ROWS: usize = 16;
@@ -112,7 +113,9 @@ struct Cache {
     cells: Vec<f32>,
 }
 
-/// The fused sequence op: `(xproj [B, T, 4H], W_hh [4H, H]) → h [B, T, H]`.
+/// The fused layer op: `(x [B, T, In], [W_ih | b] [4H, In+1], W_hh [4H, H]) → h [B, T, H]`,
+/// where `b = b_ih + b_hh`. The input projection is done per chunk inside the op, so
+/// the `[B, T, 4H]` pre-activations never become a Candle tensor.
 #[derive(Debug, Default)]
 pub struct FusedLstm {
     cache: Arc<Mutex<Option<Cache>>>,
@@ -121,7 +124,7 @@ pub struct FusedLstm {
 fn dims3(l: &Layout, what: &str) -> candle_core::Result<(usize, usize, usize)> {
     match l.shape().dims() {
         &[b, t, g] => Ok((b, t, g)),
-        d => candle_core::bail!("fused LSTM: {what} must be [batch, time, 4·hidden], got {d:?}"),
+        d => candle_core::bail!("fused LSTM: {what} must be [batch, time, features], got {d:?}"),
     }
 }
 
@@ -135,29 +138,71 @@ fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Res
     }
 }
 
-/// Forward over rows `[r0, r0+rows)` of the batch; writes `h`, `gates`, `cells` for
-/// those rows (slices start at row r0).
+/// The layer's weights split out of the op's arguments.
+struct Weights {
+    /// `W_ih` `[4H, In]`.
+    w_ih: Vec<f32>,
+    /// `b_ih + b_hh` `[4H]`.
+    bias: Vec<f32>,
+    /// `W_hh` `[4H, H]`.
+    w_hh: Vec<f32>,
+    inputs: usize,
+    hidden: usize,
+}
+
+impl Weights {
+    fn new(w_aug: &[f32], w_hh: &[f32], inputs: usize, hidden: usize) -> Self {
+        let g4 = 4 * hidden;
+        let mut w_ih = Vec::with_capacity(g4 * inputs);
+        let mut bias = Vec::with_capacity(g4);
+        for r in w_aug.chunks(inputs + 1).take(g4) {
+            w_ih.extend_from_slice(&r[..inputs]);
+            bias.push(r[inputs]);
+        }
+        Self {
+            w_ih,
+            bias,
+            w_hh: w_hh.to_vec(),
+            inputs,
+            hidden,
+        }
+    }
+
+    /// `x·W_ihᵀ + b` for `n` rows of `x` into `xp` (`n × 4H`).
+    fn project(&self, x: &[f32], n: usize, xp: &mut [f32]) {
+        let g4 = 4 * self.hidden;
+        for row in xp.chunks_mut(g4) {
+            row.copy_from_slice(&self.bias);
+        }
+        gemm(n, g4, self.inputs, x, false, &self.w_ih, true, 1.0, xp);
+    }
+}
+
+/// Forward over one chunk of rows: writes `h`, `gates`, `cells` for those rows.
 fn forward_chunk(
-    xproj: &[f32],
-    w_hh: &[f32],
-    (t_len, hd): (usize, usize),
+    x: &[f32],
+    w: &Weights,
+    t_len: usize,
     h_out: &mut [f32],
     gates: &mut [f32],
     cells: &mut [f32],
 ) {
+    let hd = w.hidden;
     let rows = h_out.len() / (t_len * hd);
     let g4 = 4 * hd;
+    let mut xp = vec![0.0f32; rows * t_len * g4];
+    w.project(x, rows * t_len, &mut xp);
     let mut h = vec![0.0f32; rows * hd];
     let mut c = vec![0.0f32; rows * hd];
     let mut z = vec![0.0f32; rows * g4];
     for t in 0..t_len {
         for r in 0..rows {
             let src = (r * t_len + t) * g4;
-            z[r * g4..(r + 1) * g4].copy_from_slice(&xproj[src..src + g4]);
+            z[r * g4..(r + 1) * g4].copy_from_slice(&xp[src..src + g4]);
         }
         if t > 0 {
             // z (rows×4H) += h (rows×H) · W_hhᵀ (W_hh stored 4H×H)
-            gemm(rows, g4, hd, &h, false, w_hh, true, 1.0, &mut z);
+            gemm(rows, g4, hd, &h, false, &w.w_hh, true, 1.0, &mut z);
         }
         for r in 0..rows {
             let (zr, cr, hr) = (
@@ -174,19 +219,28 @@ fn forward_chunk(
     }
 }
 
-/// Backward over one chunk: fills `dz` (= ∂L/∂xproj for those rows) and returns
-/// ∂L/∂W_hh of the chunk.
+/// Gradients of one chunk: `∂L/∂x` into `dx`, and the chunk's `∂L/∂[W_ih | b]` and
+/// `∂L/∂W_hh`.
+struct ChunkGrads {
+    w_aug: Vec<f32>,
+    w_hh: Vec<f32>,
+}
+
 fn backward_chunk(
-    w_hh: &[f32],
-    (t_len, hd): (usize, usize),
+    x: &[f32],
+    w: &Weights,
+    t_len: usize,
     h_seq: &[f32],
     grad_h: &[f32],
     cache: (&[f32], &[f32]),
-    dz: &mut [f32],
-) -> Vec<f32> {
+    dx: &mut [f32],
+) -> ChunkGrads {
     let (gates, cells) = cache;
+    let hd = w.hidden;
     let rows = h_seq.len() / (t_len * hd);
     let g4 = 4 * hd;
+    let n = rows * t_len;
+    let mut dz = vec![0.0f32; n * g4];
     let mut dh_next = vec![0.0f32; rows * hd];
     let mut dc_next = vec![0.0f32; rows * hd];
     let mut dz_t = vec![0.0f32; rows * g4];
@@ -194,6 +248,7 @@ fn backward_chunk(
         for r in 0..rows {
             let o = (r * t_len + t) * hd;
             let a = &gates[o * 4..o * 4 + g4];
+            let zr = &mut dz_t[r * g4..(r + 1) * g4];
             for j in 0..hd {
                 let (i, f, g, og) = (a[j], a[hd + j], a[2 * hd + j], a[3 * hd + j]);
                 let ct = cells[o + j];
@@ -201,29 +256,51 @@ fn backward_chunk(
                 let tc = tanh(ct);
                 let dh = grad_h[o + j] + dh_next[r * hd + j];
                 let dc = dh * og * (1.0 - tc * tc) + dc_next[r * hd + j];
-                let zr = &mut dz_t[r * g4..(r + 1) * g4];
                 zr[j] = dc * g * i * (1.0 - i);
                 zr[hd + j] = dc * c_prev * f * (1.0 - f);
                 zr[2 * hd + j] = dc * i * (1.0 - g * g);
                 zr[3 * hd + j] = dh * tc * og * (1.0 - og);
                 dc_next[r * hd + j] = dc * f;
             }
-            dz[o * 4..o * 4 + g4].copy_from_slice(&dz_t[r * g4..(r + 1) * g4]);
+            dz[o * 4..o * 4 + g4].copy_from_slice(zr);
         }
         // dh_{t-1} (rows×H) = dz_t (rows×4H) · W_hh (4H×H)
-        gemm(rows, hd, g4, &dz_t, false, w_hh, false, 0.0, &mut dh_next);
+        gemm(
+            rows,
+            hd,
+            g4,
+            &dz_t,
+            false,
+            &w.w_hh,
+            false,
+            0.0,
+            &mut dh_next,
+        );
     }
     // ∂L/∂W_hh (4H×H) = Σ_{r,t} dz[r,t]ᵀ · h[r,t-1]: one product over all steps.
-    let mut h_prev = vec![0.0f32; rows * t_len * hd];
+    let mut h_prev = vec![0.0f32; n * hd];
     for r in 0..rows {
         for t in 1..t_len {
             let o = (r * t_len + t) * hd;
             h_prev[o..o + hd].copy_from_slice(&h_seq[o - hd..o]);
         }
     }
-    let mut dw = vec![0.0f32; g4 * hd];
-    gemm(g4, hd, rows * t_len, dz, true, &h_prev, false, 0.0, &mut dw);
-    dw
+    let mut dw_hh = vec![0.0f32; g4 * hd];
+    gemm(g4, hd, n, &dz, true, &h_prev, false, 0.0, &mut dw_hh);
+    // ∂L/∂x = dz · W_ih; ∂L/∂W_ih = dzᵀ · x; ∂L/∂b = Σ dz
+    gemm(n, w.inputs, g4, &dz, false, &w.w_ih, false, 0.0, dx);
+    let mut dw_ih = vec![0.0f32; g4 * w.inputs];
+    gemm(g4, w.inputs, n, &dz, true, x, false, 0.0, &mut dw_ih);
+    let mut w_aug = vec![0.0f32; g4 * (w.inputs + 1)];
+    for (g, row) in w_aug.chunks_mut(w.inputs + 1).enumerate() {
+        row[..w.inputs].copy_from_slice(&dw_ih[g * w.inputs..(g + 1) * w.inputs]);
+    }
+    for zr in dz.chunks(g4) {
+        for g in 0..g4 {
+            w_aug[g * (w.inputs + 1) + w.inputs] += zr[g];
+        }
+    }
+    ChunkGrads { w_aug, w_hh: dw_hh }
 }
 
 /// Runs `f(k)` for every chunk index `k` on scoped threads (work stealing by counter).
@@ -251,13 +328,8 @@ where
 }
 
 impl FusedLstm {
-    fn forward_cpu(
-        &self,
-        xproj: &[f32],
-        w_hh: &[f32],
-        (b, t_len, hd): (usize, usize, usize),
-    ) -> (Vec<f32>, Cache) {
-        let g4 = 4 * hd;
+    fn forward_cpu(&self, x: &[f32], w: &Weights, (b, t_len): (usize, usize)) -> (Vec<f32>, Cache) {
+        let (hd, g4) = (w.hidden, 4 * w.hidden);
         let mut h = vec![0.0f32; b * t_len * hd];
         let mut gates = vec![0.0f32; b * t_len * g4];
         let mut cells = vec![0.0f32; b * t_len * hd];
@@ -272,9 +344,10 @@ impl FusedLstm {
             par_chunks(chunks.len(), |k| {
                 if let Ok(mut guard) = chunks[k].lock() {
                     let (h, g, c) = &mut *guard;
-                    let x0 = k * CHUNK_ROWS * t_len * g4;
-                    let x = &xproj[x0..x0 + g.len()];
-                    forward_chunk(x, w_hh, (t_len, hd), h, g, c);
+                    let rows = h.len() / (t_len * hd);
+                    let x0 = k * CHUNK_ROWS * t_len * w.inputs;
+                    let xk = &x[x0..x0 + rows * t_len * w.inputs];
+                    forward_chunk(xk, w, t_len, h, g, c);
                 }
             });
         }
@@ -282,7 +355,7 @@ impl FusedLstm {
     }
 }
 
-impl CustomOp2 for FusedLstm {
+impl CustomOp3 for FusedLstm {
     fn name(&self) -> &'static str {
         "fused-lstm"
     }
@@ -293,19 +366,31 @@ impl CustomOp2 for FusedLstm {
         l1: &Layout,
         s2: &CpuStorage,
         l2: &Layout,
+        s3: &CpuStorage,
+        l3: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (b, t_len, g4) = dims3(l1, "xproj")?;
-        let hd = g4 / 4;
-        if g4 % 4 != 0 || l2.shape().dims() != [g4, hd] {
+        let (b, t_len, inputs) = dims3(l1, "x")?;
+        let hd = match l3.shape().dims() {
+            &[g4, hd] if g4 == 4 * hd => hd,
+            d => candle_core::bail!("fused LSTM: W_hh must be [4H, H], got {d:?}"),
+        };
+        if l2.shape().dims() != [4 * hd, inputs + 1] {
             candle_core::bail!(
-                "fused LSTM: W_hh must be [{g4}, {hd}] for xproj {:?}, got {:?}",
+                "fused LSTM: [W_ih | b] must be [{}, {}] for x {:?}, got {:?}",
+                4 * hd,
+                inputs + 1,
                 l1.shape().dims(),
                 l2.shape().dims()
             );
         }
-        let xproj = contiguous(s1, l1, "xproj")?;
-        let w_hh = contiguous(s2, l2, "W_hh")?;
-        let (h, cache) = self.forward_cpu(xproj, w_hh, (b, t_len, hd));
+        let x = contiguous(s1, l1, "x")?;
+        let w = Weights::new(
+            contiguous(s2, l2, "[W_ih | b]")?,
+            contiguous(s3, l3, "W_hh")?,
+            inputs,
+            hd,
+        );
+        let (h, cache) = self.forward_cpu(x, &w, (b, t_len));
         if let Ok(mut slot) = self.cache.lock() {
             *slot = Some(cache);
         }
@@ -314,66 +399,90 @@ impl CustomOp2 for FusedLstm {
 
     fn bwd(
         &self,
-        xproj: &Tensor,
+        x: &Tensor,
+        w_aug: &Tensor,
         w_hh: &Tensor,
         res: &Tensor,
         grad_res: &Tensor,
-    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         let (b, t_len, hd) = res.dims3()?;
+        let inputs = x.dim(2)?;
         let g4 = 4 * hd;
-        let w = w_hh.flatten_all()?.to_vec1::<f32>()?;
+        let xs = x.flatten_all()?.to_vec1::<f32>()?;
+        let w = Weights::new(
+            &w_aug.flatten_all()?.to_vec1::<f32>()?,
+            &w_hh.flatten_all()?.to_vec1::<f32>()?,
+            inputs,
+            hd,
+        );
         let h_seq = res.flatten_all()?.to_vec1::<f32>()?;
         let grad_h = grad_res.contiguous()?.flatten_all()?.to_vec1::<f32>()?;
         let cached = self.cache.lock().ok().and_then(|mut c| c.take());
         let cache = match cached {
             Some(c) => c,
-            None => {
-                let x = xproj.flatten_all()?.to_vec1::<f32>()?;
-                self.forward_cpu(&x, &w, (b, t_len, hd)).1
-            }
+            None => self.forward_cpu(&xs, &w, (b, t_len)).1,
         };
-        let mut dz = vec![0.0f32; b * t_len * g4];
+        let mut dx = vec![0.0f32; b * t_len * inputs];
         let per_h = CHUNK_ROWS * t_len * hd;
+        let per_x = CHUNK_ROWS * t_len * inputs;
         let n_chunks = b.div_ceil(CHUNK_ROWS);
-        let dws: Vec<Mutex<Vec<f32>>> = (0..n_chunks).map(|_| Mutex::new(Vec::new())).collect();
+        let parts: Vec<Mutex<Option<ChunkGrads>>> =
+            (0..n_chunks).map(|_| Mutex::new(None)).collect();
         {
-            let dzs: Vec<_> = dz.chunks_mut(per_h * 4).map(Mutex::new).collect();
+            let dxs: Vec<_> = dx.chunks_mut(per_x).map(Mutex::new).collect();
             par_chunks(n_chunks, |k| {
                 let lo = k * per_h;
                 let hi = (lo + per_h).min(h_seq.len());
-                if let (Ok(mut dzk), Ok(mut dwk)) = (dzs[k].lock(), dws[k].lock()) {
-                    *dwk = backward_chunk(
+                let xlo = k * per_x;
+                let xhi = (xlo + per_x).min(xs.len());
+                if let (Ok(mut dxk), Ok(mut part)) = (dxs[k].lock(), parts[k].lock()) {
+                    *part = Some(backward_chunk(
+                        &xs[xlo..xhi],
                         &w,
-                        (t_len, hd),
+                        t_len,
                         &h_seq[lo..hi],
                         &grad_h[lo..hi],
                         (&cache.gates[lo * 4..hi * 4], &cache.cells[lo..hi]),
-                        &mut dzk,
-                    );
+                        &mut dxk,
+                    ));
                 }
             });
         }
-        let mut dw = vec![0.0f32; g4 * hd];
-        for m in dws {
-            let part = m.into_inner().unwrap_or_default();
-            for (a, p) in dw.iter_mut().zip(part) {
-                *a += p;
+        // chunk order, whatever the threads: the sums do not depend on scheduling
+        let mut dw_aug = vec![0.0f32; g4 * (inputs + 1)];
+        let mut dw_hh = vec![0.0f32; g4 * hd];
+        for m in parts {
+            if let Some(p) = m.into_inner().ok().flatten() {
+                dw_aug.iter_mut().zip(p.w_aug).for_each(|(a, v)| *a += v);
+                dw_hh.iter_mut().zip(p.w_hh).for_each(|(a, v)| *a += v);
             }
         }
-        let dev = xproj.device();
+        let dev = x.device();
         Ok((
-            Some(Tensor::from_vec(dz, (b, t_len, g4), dev)?),
-            Some(Tensor::from_vec(dw, (g4, hd), dev)?),
+            Some(Tensor::from_vec(dx, (b, t_len, inputs), dev)?),
+            Some(Tensor::from_vec(dw_aug, (g4, inputs + 1), dev)?),
+            Some(Tensor::from_vec(dw_hh, (g4, hd), dev)?),
         ))
     }
 }
 
-/// Every hidden state of one LSTM layer over a batch of sequences: `xproj` is
-/// `[B, T, 4H]` (the input projection with both biases), `w_hh` is `[4H, H]`.
-pub fn lstm_sequence(xproj: &Tensor, w_hh: &Tensor) -> candle_core::Result<Tensor> {
-    xproj
-        .contiguous()?
-        .apply_op2(&w_hh.contiguous()?, FusedLstm::default())
+/// Every hidden state of one LSTM layer over a batch of sequences `x` `[B, T, In]`,
+/// from the zero state, with PyTorch's parameters `W_ih [4H, In]`, `W_hh [4H, H]`,
+/// `b_ih`, `b_hh` `[4H]`.
+pub fn lstm_layer(
+    x: &Tensor,
+    w_ih: &Tensor,
+    w_hh: &Tensor,
+    b_ih: &Tensor,
+    b_hh: &Tensor,
+) -> candle_core::Result<Tensor> {
+    let bias = (b_ih + b_hh)?.unsqueeze(1)?;
+    let w_aug = Tensor::cat(&[w_ih, &bias], 1)?;
+    x.contiguous()?.apply_op3(
+        &w_aug.contiguous()?,
+        &w_hh.contiguous()?,
+        FusedLstm::default(),
+    )
 }
 
 /// The recurrent state of one layer for step-by-step inference.
@@ -453,13 +562,23 @@ mod tests {
     fn fused_forward_and_backward_match_candle_autograd_of_the_unrolled_cell() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         // 37 rows: two full chunks and a partial one.
-        let (b, t, hd) = (37, 23, 6);
-        let xproj = Var::from_tensor(&random(&[b, t, 4 * hd], 1.5, &mut rng)).expect("var");
-        let w_hh = Var::from_tensor(&random(&[4 * hd, hd], 0.8, &mut rng)).expect("var");
+        let (b, t, inp, hd) = (37, 23, 5, 6);
+        let var = |shape: &[usize], scale, rng: &mut _| {
+            Var::from_tensor(&random(shape, scale, rng)).expect("var")
+        };
+        let x = var(&[b, t, inp], 1.5, &mut rng);
+        let w_ih = var(&[4 * hd, inp], 0.8, &mut rng);
+        let w_hh = var(&[4 * hd, hd], 0.8, &mut rng);
+        let b_ih = var(&[4 * hd], 0.5, &mut rng);
+        let b_hh = var(&[4 * hd], 0.5, &mut rng);
         let weights = random(&[b, t, hd], 1.0, &mut rng);
 
-        let fused = lstm_sequence(xproj.as_tensor(), w_hh.as_tensor()).expect("fused");
-        let reference = unrolled(xproj.as_tensor(), w_hh.as_tensor()).expect("unrolled");
+        let fused = lstm_layer(&x, &w_ih, &w_hh, &b_ih, &b_hh).expect("fused");
+        let xproj = x
+            .broadcast_matmul(&w_ih.t().expect("t"))
+            .and_then(|p| p.broadcast_add(&(b_ih.as_tensor() + b_hh.as_tensor())?))
+            .expect("projection");
+        let reference = unrolled(&xproj, w_hh.as_tensor()).expect("unrolled");
         let diff = (&fused - &reference)
             .and_then(|d| d.abs()?.max_all()?.to_scalar::<f32>())
             .expect("diff");
@@ -468,7 +587,13 @@ mod tests {
         let loss = |h: &Tensor| (h * &weights).and_then(|p| p.sum_all()).expect("loss");
         let g_fused = loss(&fused).backward().expect("backward");
         let g_ref = loss(&reference).backward().expect("backward");
-        for (name, v) in [("xproj", &xproj), ("W_hh", &w_hh)] {
+        for (name, v) in [
+            ("x", &x),
+            ("W_ih", &w_ih),
+            ("W_hh", &w_hh),
+            ("b_ih", &b_ih),
+            ("b_hh", &b_hh),
+        ] {
             let a = g_fused.get(v).expect("grad");
             let r = g_ref.get(v).expect("grad");
             let scale = r
@@ -491,7 +616,10 @@ mod tests {
         let (t, hd) = (40, 5);
         let xproj = random(&[1, t, 4 * hd], 2.0, &mut rng);
         let w_hh = random(&[4 * hd, hd], 0.7, &mut rng);
-        let seq = lstm_sequence(&xproj, &w_hh)
+        // identity input weights and zero bias: the layer's projection is xproj itself
+        let eye = Tensor::eye(4 * hd, DType::F32, &Device::Cpu).expect("eye");
+        let zero = Tensor::zeros(4 * hd, DType::F32, &Device::Cpu).expect("zero");
+        let seq = lstm_layer(&xproj, &eye, &w_hh, &zero, &zero)
             .and_then(|s| s.flatten_all()?.to_vec1::<f32>())
             .expect("sequence");
         let x = xproj

@@ -3,7 +3,9 @@
 mod bad_input;
 mod bode;
 mod collect;
+mod policy;
 mod record;
+mod sweep;
 mod tasks;
 mod teleop;
 mod util;

@@ -1,7 +1,12 @@
 use crate::util::{assert_clean_error, json, simbench, temp_dir};
 
+/// A trial driven by the scripted stroke (the environment tests: the learned policy and
+/// the baselines are tested in `policy.rs` and `sweep.rs`).
 fn run(args: &[&str]) -> serde_json::Value {
     let mut all = args.to_vec();
+    if !all.contains(&"--policy") {
+        all.extend(["--policy", "scripted"]);
+    }
     all.push("--json");
     json(&simbench(&all))
 }
@@ -17,7 +22,25 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
         }
         let text = std::fs::read_to_string(&path).expect("read");
         let scenario = path.to_str().expect("utf8");
-        if text.contains("task = \"collect\"") {
+        if text.contains("methods =") {
+            // a sweep grid: a few of its trials, by the scripted stroke
+            let out = temp_dir("scenario-sweep");
+            let o = simbench(&[
+                "sweep",
+                "--grid",
+                scenario,
+                "--methods",
+                "scripted",
+                "--trials",
+                "1",
+                "--shard",
+                "1/15",
+                "--out",
+                out.to_str().expect("utf8"),
+            ]);
+            assert!(o.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&o.stderr));
+            assert!(out.join("results.csv").is_file());
+        } else if text.contains("task = \"collect\"") {
             let dir = temp_dir("scenario-collect").join("d");
             let o = simbench(&[
                 "collect",

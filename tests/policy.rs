@@ -1,0 +1,101 @@
+//! The learned policy and the baselines through the CLI: training, autonomous trials,
+//! bad input.
+
+use crate::util::{assert_clean_error, json, simbench, temp_dir};
+
+fn erase(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["erase"];
+    all.extend_from_slice(args);
+    all.push("--json");
+    json(&simbench(&all))
+}
+
+#[test]
+fn the_shipped_model_runs_the_issue_example_and_reports_every_field() {
+    let v = erase(&["--height", "7.6", "--freq", "1.95"]);
+    for k in ["success", "left_work_area"] {
+        assert!(v[k].is_boolean(), "{k}: {v}");
+    }
+    for k in ["erased_fraction", "peak_freq_hz", "freq_cmd_hz", "height_cm"] {
+        assert!(v[k].is_number(), "{k}: {v}");
+    }
+    assert_eq!(v["policy"], "nn");
+    assert_eq!(v["height_cm"], 7.6);
+    // the same seed gives the same trial, bit for bit
+    assert_eq!(v, erase(&["--height", "7.6", "--freq", "1.95"]));
+    let s = json(&simbench(&["slice", "--freq", "1.2", "--json"]));
+    for k in ["success", "slices", "stalls", "peak_freq_hz"] {
+        assert!(!s[k].is_null(), "{k}: {s}");
+    }
+}
+
+#[test]
+fn motion_copying_replays_the_demonstration_at_the_commanded_frequency() {
+    for f in [0.85, 1.59] {
+        let v = erase(&["--policy", "motion-copy", "--freq", &f.to_string()]);
+        let m = v["peak_freq_hz"].as_f64().expect("freq");
+        assert!((m - f).abs() < 0.05 * f, "motion copy at {f} Hz ran at {m} Hz");
+        assert_eq!(v["policy"], "motion-copy");
+    }
+    // recorded at 5.6 cm, it misses paper 2.1 cm lower
+    let low = erase(&["--policy", "motion-copy", "--height", "3.5", "--freq", "1.22"]);
+    assert_eq!(low["success"], false, "{low}");
+    let v = erase(&["--policy", "slave-replay", "--freq", "1.22"]);
+    assert_eq!(v["policy"], "slave-replay");
+}
+
+#[test]
+fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() {
+    let dir = temp_dir("train");
+    let data = dir.join("demos");
+    let d = data.to_str().expect("utf8");
+    let o = simbench(&[
+        "collect", "--out", d, "--freqs", "0.85,1.59", "--heights", "5.6", "--duration-s", "8",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let model = dir.join("model");
+    let m = model.to_str().expect("utf8");
+    let args = [
+        "train", "--data", d, "--out", m, "--epochs", "3", "--hidden", "8", "--conv-channels", "4",
+        "--batch", "8", "--window", "50", "--json",
+    ];
+    let v = json(&simbench(&args));
+    assert_eq!(v["training"]["epochs"], 3);
+    assert_eq!(v["architecture"]["hidden"], 8);
+    for f in ["model.safetensors", "config.json", "loss.csv", "loss.png", "loss.svg", "checkpoint/state.json"] {
+        assert!(model.join(f).is_file(), "{f} missing");
+    }
+    assert_clean_error(&simbench(&args), "--resume");
+    // the trained model drives a trial
+    let t = erase(&["--policy", m, "--duration-s", "3"]);
+    assert!(t["success"].is_boolean(), "{t}");
+    // resume to more epochs
+    let mut more = args.to_vec();
+    more[5] = "5";
+    more.push("--resume");
+    let v = json(&simbench(&more));
+    assert_eq!(v["training"]["epochs"], 5);
+}
+
+#[test]
+fn bad_training_and_policy_input_gets_one_clear_line() {
+    let dir = temp_dir("train-bad");
+    let missing = dir.join("nope");
+    let m = missing.to_str().expect("utf8");
+    assert_clean_error(&simbench(&["train", "--data", m, "--out", m]), "manifest.json");
+    assert_clean_error(&simbench(&["train", "--epochs", "0"]), "epochs = 0");
+    assert_clean_error(&simbench(&["train", "--kernel", "5"]), "kernel = 5");
+    assert_clean_error(&simbench(&["train", "--lr", "nan"]), "learning rate");
+    // a model directory that is damaged
+    let bad = dir.join("model");
+    std::fs::create_dir_all(&bad).expect("dir");
+    std::fs::write(bad.join("config.json"), "{ \"format\": 3 }").expect("write");
+    assert_clean_error(&simbench(&["erase", "--policy", bad.to_str().expect("utf8")]), "config.json");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/model/config.json"),
+        bad.join("config.json"),
+    )
+    .expect("copy");
+    std::fs::write(bad.join("model.safetensors"), b"\x10\x00\x00\x00\x00\x00\x00\x00{}").expect("write");
+    assert_clean_error(&simbench(&["erase", "--policy", bad.to_str().expect("utf8")]), "model.safetensors");
+}

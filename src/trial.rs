@@ -60,6 +60,17 @@ impl TrialLog {
     }
 }
 
+/// Time from a policy's observation to its answer reaching the controller [s].
+///
+/// The paper's network predicts the master 20 ms ahead "considering the network
+/// calculation time"; its answer is then held for the 20 ms policy period, which delays
+/// it by 10 ms on average. With 10 ms of computation the held command is centred on the
+/// instant it predicts, as the master's response was in the demonstrations. (Measured
+/// with the 300-epoch model at 5.6 cm, 0.73–1.71 Hz: with no latency the trials ran
+/// 5–26 % faster than commanded, with 20 ms 5–10 % slower: a lead or lag in the loop
+/// compounds into the rhythm.)
+pub const POLICY_LATENCY_S: f64 = 0.010;
+
 /// Runs `policy` on `rig` for `duration_s` with frequency command `freq_cmd_hz`.
 /// Returns the rig (its environment holds the task's metrics) and the log.
 pub fn run<E: Environment>(
@@ -75,6 +86,8 @@ pub fn run<E: Environment>(
     policy.reset();
     let mut log = TrialLog::default();
     let mut command = JointState::default();
+    let mut pending: Option<(usize, JointState)> = None;
+    let latency = (POLICY_LATENCY_S / control::CONTROL_PERIOD_S).round() as usize;
     let mut response: Pair<JointState> = Pair::default();
     for k in 0..ticks {
         if k % per_policy == 0 {
@@ -86,7 +99,17 @@ pub fn run<E: Environment>(
                 slave: response.slave,
                 freq_cmd_hz,
             })?;
-            command = slave_command(&prediction);
+            if k == 0 {
+                command = slave_command(&prediction);
+            } else {
+                pending = Some((k + latency, prediction));
+            }
+        }
+        if let Some((at, prediction)) = pending {
+            if at == k {
+                command = slave_command(&prediction);
+                pending = None;
+            }
         }
         crate::interrupt::check()?;
         response = lp.tick(&command)?;

@@ -16,7 +16,12 @@ fn the_shipped_model_runs_the_issue_example_and_reports_every_field() {
     for k in ["success", "left_work_area"] {
         assert!(v[k].is_boolean(), "{k}: {v}");
     }
-    for k in ["erased_fraction", "peak_freq_hz", "freq_cmd_hz", "height_cm"] {
+    for k in [
+        "erased_fraction",
+        "peak_freq_hz",
+        "freq_cmd_hz",
+        "height_cm",
+    ] {
         assert!(v[k].is_number(), "{k}: {v}");
     }
     assert_eq!(v["policy"], "nn");
@@ -34,11 +39,21 @@ fn motion_copying_replays_the_demonstration_at_the_commanded_frequency() {
     for f in [0.85, 1.59] {
         let v = erase(&["--policy", "motion-copy", "--freq", &f.to_string()]);
         let m = v["peak_freq_hz"].as_f64().expect("freq");
-        assert!((m - f).abs() < 0.05 * f, "motion copy at {f} Hz ran at {m} Hz");
+        assert!(
+            (m - f).abs() < 0.05 * f,
+            "motion copy at {f} Hz ran at {m} Hz"
+        );
         assert_eq!(v["policy"], "motion-copy");
     }
     // recorded at 5.6 cm, it misses paper 2.1 cm lower
-    let low = erase(&["--policy", "motion-copy", "--height", "3.5", "--freq", "1.22"]);
+    let low = erase(&[
+        "--policy",
+        "motion-copy",
+        "--height",
+        "3.5",
+        "--freq",
+        "1.22",
+    ]);
     assert_eq!(low["success"], false, "{low}");
     let v = erase(&["--policy", "slave-replay", "--freq", "1.22"]);
     assert_eq!(v["policy"], "slave-replay");
@@ -50,19 +65,48 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     let data = dir.join("demos");
     let d = data.to_str().expect("utf8");
     let o = simbench(&[
-        "collect", "--out", d, "--freqs", "0.85,1.59", "--heights", "5.6", "--duration-s", "8",
+        "collect",
+        "--out",
+        d,
+        "--freqs",
+        "0.85,1.59",
+        "--heights",
+        "5.6",
+        "--duration-s",
+        "8",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let model = dir.join("model");
     let m = model.to_str().expect("utf8");
     let args = [
-        "train", "--data", d, "--out", m, "--epochs", "3", "--hidden", "8", "--conv-channels", "4",
-        "--batch", "8", "--window", "50", "--json",
+        "train",
+        "--data",
+        d,
+        "--out",
+        m,
+        "--epochs",
+        "3",
+        "--hidden",
+        "8",
+        "--conv-channels",
+        "4",
+        "--batch",
+        "8",
+        "--window",
+        "50",
+        "--json",
     ];
     let v = json(&simbench(&args));
     assert_eq!(v["training"]["epochs"], 3);
     assert_eq!(v["architecture"]["hidden"], 8);
-    for f in ["model.safetensors", "config.json", "loss.csv", "loss.png", "loss.svg", "checkpoint/state.json"] {
+    for f in [
+        "model.safetensors",
+        "config.json",
+        "loss.csv",
+        "loss.png",
+        "loss.svg",
+        "checkpoint/state.json",
+    ] {
         assert!(model.join(f).is_file(), "{f} missing");
     }
     assert_clean_error(&simbench(&args), "--resume");
@@ -82,7 +126,10 @@ fn bad_training_and_policy_input_gets_one_clear_line() {
     let dir = temp_dir("train-bad");
     let missing = dir.join("nope");
     let m = missing.to_str().expect("utf8");
-    assert_clean_error(&simbench(&["train", "--data", m, "--out", m]), "manifest.json");
+    assert_clean_error(
+        &simbench(&["train", "--data", m, "--out", m]),
+        "manifest.json",
+    );
     assert_clean_error(&simbench(&["train", "--epochs", "0"]), "epochs = 0");
     assert_clean_error(&simbench(&["train", "--kernel", "5"]), "kernel = 5");
     assert_clean_error(&simbench(&["train", "--lr", "nan"]), "learning rate");
@@ -90,12 +137,22 @@ fn bad_training_and_policy_input_gets_one_clear_line() {
     let bad = dir.join("model");
     std::fs::create_dir_all(&bad).expect("dir");
     std::fs::write(bad.join("config.json"), "{ \"format\": 3 }").expect("write");
-    assert_clean_error(&simbench(&["erase", "--policy", bad.to_str().expect("utf8")]), "config.json");
+    assert_clean_error(
+        &simbench(&["erase", "--policy", bad.to_str().expect("utf8")]),
+        "config.json",
+    );
     std::fs::copy(
         concat!(env!("CARGO_MANIFEST_DIR"), "/assets/model/config.json"),
         bad.join("config.json"),
     )
     .expect("copy");
-    std::fs::write(bad.join("model.safetensors"), b"\x10\x00\x00\x00\x00\x00\x00\x00{}").expect("write");
-    assert_clean_error(&simbench(&["erase", "--policy", bad.to_str().expect("utf8")]), "model.safetensors");
+    std::fs::write(
+        bad.join("model.safetensors"),
+        b"\x10\x00\x00\x00\x00\x00\x00\x00{}",
+    )
+    .expect("write");
+    assert_clean_error(
+        &simbench(&["erase", "--policy", bad.to_str().expect("utf8")]),
+        "model.safetensors",
+    );
 }

@@ -17,13 +17,29 @@ fn the_reduced_sweep_shows_the_papers_findings_and_repeats_exactly() {
     assert_eq!(heights.len(), 5);
     for (h, r) in heights {
         let m = &mc["by_height"][h];
-        assert!(rate(r) >= rate(m), "at {h} cm the NN succeeded {} vs motion copying {}", rate(r), rate(m));
+        assert!(
+            rate(r) >= rate(m),
+            "at {h} cm the NN succeeded {} vs motion copying {}",
+            rate(r),
+            rate(m)
+        );
     }
     let overall = rate(&nn["overall"]);
     assert!(overall >= 0.9, "NN overall success {overall}");
-    let err = nn["max_rel_freq_error_in_range"].as_f64().expect("freq error");
-    assert!(err <= 0.10, "NN frequency error {err} inside the demonstrations' range");
-    for f in ["results.csv", "summary.json", "report.md", "frequency.png", "success_nn.png"] {
+    let err = nn["max_rel_freq_error_in_range"]
+        .as_f64()
+        .expect("freq error");
+    assert!(
+        err <= 0.10,
+        "NN frequency error {err} inside the demonstrations' range"
+    );
+    for f in [
+        "results.csv",
+        "summary.json",
+        "report.md",
+        "frequency.png",
+        "success_nn.png",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     // same seed, same results
@@ -32,7 +48,14 @@ fn the_reduced_sweep_shows_the_papers_findings_and_repeats_exactly() {
         .map(|k| {
             let d = dir.join(format!("shard{k}"));
             let o = simbench(&[
-                "sweep", "--trials", "1", "--shard", &format!("{k}/2"), "--jobs", "1", "--out",
+                "sweep",
+                "--trials",
+                "1",
+                "--shard",
+                &format!("{k}/2"),
+                "--jobs",
+                "1",
+                "--out",
                 d.to_str().expect("utf8"),
             ]);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -44,7 +67,11 @@ fn the_reduced_sweep_shows_the_papers_findings_and_repeats_exactly() {
     args.extend(shards.iter().map(String::as_str));
     let m = json(&simbench(&args));
     assert_eq!(m["trials"], s["trials"]);
-    assert_eq!(std::fs::read_to_string(merged.join("results.csv")).expect("csv"), csv, "sharded and merged = one run");
+    assert_eq!(
+        std::fs::read_to_string(merged.join("results.csv")).expect("csv"),
+        csv,
+        "sharded and merged = one run"
+    );
     // one shard alone is not a whole sweep
     assert_clean_error(
         &simbench(&["merge", "--out", merged.to_str().expect("utf8"), &shards[0]]),
@@ -61,9 +88,18 @@ fn bad_sweep_input_gets_one_clear_line() {
     let dir = temp_dir("sweep-bad");
     let grid = dir.join("g.toml");
     std::fs::write(&grid, "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [0.0]\nheights_cm = [5.6]\ntrials = 1\nseed = 0\nduration_s = 5.0\n").expect("write");
-    assert_clean_error(&simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]), "frequency 0 Hz");
+    assert_clean_error(
+        &simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]),
+        "frequency 0 Hz",
+    );
     std::fs::write(&grid, "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.0]\nheights_cm = [25]\ntrials = 1\nseed = 0\nduration_s = 5.0\n").expect("write");
-    assert_clean_error(&simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]), "height 25 cm");
+    assert_clean_error(
+        &simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]),
+        "height 25 cm",
+    );
     std::fs::write(&grid, "task = \"erase\"\nmethod = [\"nn\"]\n").expect("write");
-    assert_clean_error(&simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]), "g.toml");
+    assert_clean_error(
+        &simbench(&["sweep", "--grid", grid.to_str().expect("utf8")]),
+        "g.toml",
+    );
 }

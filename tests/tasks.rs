@@ -38,7 +38,12 @@ fn every_shipped_scenario_loads_and_runs_briefly() {
                 "--out",
                 out.to_str().expect("utf8"),
             ]);
-            assert!(o.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
             assert!(out.join("results.csv").is_file());
         } else if text.contains("task = \"collect\"") {
             let dir = temp_dir("scenario-collect").join("d");

@@ -295,4 +295,60 @@ mod tests {
         assert!(err.contains("1000") && err.contains("399"), "{err}");
         std::fs::remove_dir_all(&dir).ok();
     }
+
+    #[test]
+    fn a_nan_or_a_missing_column_names_the_file_and_the_column() {
+        use crate::dataset::{
+            ColumnSpec, DatasetWriter, Episode, EpisodeEntry, FORMAT, FORMAT_VERSION,
+        };
+        let make = |name: &str, columns: &[&str], nan_row: Option<usize>| {
+            let dir =
+                std::env::temp_dir().join(format!("simbench-td-{name}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            let manifest = Manifest {
+                format: FORMAT.into(),
+                format_version: FORMAT_VERSION,
+                software_version: "test".into(),
+                sample_rate_hz: 1000.0,
+                schema: columns
+                    .iter()
+                    .map(|n| ColumnSpec {
+                        name: (*n).into(),
+                        unit: "-".into(),
+                        description: String::new(),
+                    })
+                    .collect(),
+                scenario: serde_json::Value::Null,
+                episodes: vec![],
+            };
+            let mut w = DatasetWriter::create(&dir, manifest, false).expect("create");
+            let names: Vec<String> = columns.iter().map(|c| (*c).to_owned()).collect();
+            let mut ep = Episode::with_columns(&names);
+            for k in 0..100 {
+                let v = if Some(k) == nan_row { f64::NAN } else { 0.1 };
+                ep.push_row(&vec![v; names.len()]);
+            }
+            let entry = EpisodeEntry {
+                file: "episode_000.parquet".into(),
+                rows: 100,
+                freq_cmd_hz: 1.0,
+                height_m: 0.056,
+                seed: 0,
+                label_freq_hz: 1.0,
+                extra: Default::default(),
+            };
+            w.add(&ep, entry).expect("add");
+            dir
+        };
+        let all: Vec<&str> = SLAVE.iter().chain(MASTER.iter()).copied().collect();
+        let dir = make("nan", &all, Some(42));
+        let e = augmented_sequences(&dir).expect_err("NaN").to_string();
+        assert!(
+            e.contains("episode_000.parquet") && e.contains("row 42") && e.contains("non-finite"),
+            "{e}"
+        );
+        let dir = make("missing", &all[1..], None);
+        let e = augmented_sequences(&dir).expect_err("missing").to_string();
+        assert!(e.contains("slave_theta1_rad"), "{e}");
+    }
 }

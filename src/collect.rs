@@ -233,16 +233,10 @@ pub fn collect(
     };
     let mut writer = DatasetWriter::create(out, manifest, force)?;
     let specs = episodes(plan);
-    let bar = if progress {
-        indicatif::ProgressBar::new(specs.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "collect {bar:30} {pos}/{len} episodes  {elapsed_precise} (eta {eta})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        specs.len() as u64,
+        "collect {bar:30} {pos}/{len} episodes  {elapsed_precise} (eta {eta})",
+        progress,
     );
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel();

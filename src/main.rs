@@ -12,6 +12,7 @@ mod collect;
 mod dataset_plot;
 mod interrupt;
 mod plot;
+mod progress;
 mod record;
 mod replay;
 mod rigloop;

@@ -422,16 +422,10 @@ pub fn run(
         serde_json::to_string_pretty(&grid_json)? + "\n",
     )
     .with_context(|| format!("writing {}", out.join(GRID_FILE).display()))?;
-    let bar = if progress {
-        indicatif::ProgressBar::new(specs.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "sweep {bar:30} {pos}/{len} trials  {msg}  {elapsed_precise} (eta {eta})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        specs.len() as u64,
+        "sweep {bar:30} {pos}/{len} trials  {msg}  {elapsed_precise} (eta {eta})",
+        progress,
     );
     let cache = DriverCache::default();
     let next = AtomicUsize::new(0);

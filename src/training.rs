@@ -18,18 +18,11 @@ pub fn run(
     force: bool,
     progress: bool,
 ) -> anyhow::Result<TrainOutcome> {
-    let bar = if progress {
-        indicatif::ProgressBar::new(0)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "train {bar:30} epoch {pos}/{len}  loss {msg}  {elapsed_precise} (eta {eta})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let bar = crate::progress::bar(
+        0,
+        "train {bar:30} epoch {pos}/{len}  loss {msg}  {elapsed_precise} (eta {eta})",
+        progress,
     );
-    let mut batch_losses = Vec::new();
     let result = train::train(data, out, cfg, resume, force, |ev| {
         match ev {
             TrainEvent::Start {
@@ -41,7 +34,7 @@ pub fn run(
                 bar.set_position(first_epoch as u64 - 1);
                 bar.reset_eta();
             }
-            TrainEvent::Batch { loss } => batch_losses.push(loss),
+            TrainEvent::Batch { .. } => {}
             TrainEvent::Epoch(EpochStats {
                 train_loss,
                 val_loss,

@@ -13,8 +13,14 @@ fn names() -> Vec<String> {
         .collect()
 }
 
-/// An empty dataset directory named after the test.
+/// An empty dataset directory named after the test, with the policy's columns.
 pub fn writer(name: &str) -> (std::path::PathBuf, DatasetWriter) {
+    let names = names();
+    writer_with(name, &names.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// An empty dataset directory named after the test, with these columns.
+pub fn writer_with(name: &str, columns: &[&str]) -> (std::path::PathBuf, DatasetWriter) {
     let dir = std::env::temp_dir().join(format!("simbench-td-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let manifest = Manifest {
@@ -22,10 +28,10 @@ pub fn writer(name: &str) -> (std::path::PathBuf, DatasetWriter) {
         format_version: FORMAT_VERSION,
         software_version: "test".into(),
         sample_rate_hz: 1000.0,
-        schema: names()
+        schema: columns
             .iter()
             .map(|n| ColumnSpec {
-                name: n.clone(),
+                name: (*n).to_owned(),
                 unit: "-".into(),
                 description: String::new(),
             })

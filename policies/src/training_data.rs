@@ -298,30 +298,9 @@ mod tests {
 
     #[test]
     fn a_nan_or_a_missing_column_names_the_file_and_the_column() {
-        use crate::dataset::{
-            ColumnSpec, DatasetWriter, Episode, EpisodeEntry, FORMAT, FORMAT_VERSION,
-        };
+        use crate::dataset::{Episode, EpisodeEntry};
         let make = |name: &str, columns: &[&str], nan_row: Option<usize>| {
-            let dir =
-                std::env::temp_dir().join(format!("simbench-td-{name}-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            let manifest = Manifest {
-                format: FORMAT.into(),
-                format_version: FORMAT_VERSION,
-                software_version: "test".into(),
-                sample_rate_hz: 1000.0,
-                schema: columns
-                    .iter()
-                    .map(|n| ColumnSpec {
-                        name: (*n).into(),
-                        unit: "-".into(),
-                        description: String::new(),
-                    })
-                    .collect(),
-                scenario: serde_json::Value::Null,
-                episodes: vec![],
-            };
-            let mut w = DatasetWriter::create(&dir, manifest, false).expect("create");
+            let (dir, mut w) = crate::testdata::writer_with(name, columns);
             let names: Vec<String> = columns.iter().map(|c| (*c).to_owned()).collect();
             let mut ep = Episode::with_columns(&names);
             for k in 0..100 {

@@ -55,8 +55,10 @@ pub fn run(
     });
     bar.finish_and_clear();
     // the curve so far is worth drawing even when the run stopped early
-    if let Err(e) = loss_plot(out) {
-        eprintln!("warning: no loss plot: {e:#}");
+    if out.join(train::LOSS_FILE).is_file() {
+        if let Err(e) = loss_plot(out) {
+            eprintln!("warning: no loss plot: {e:#}");
+        }
     }
     Ok(result?)
 }

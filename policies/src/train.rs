@@ -359,21 +359,27 @@ fn batch_tensors(
 }
 
 /// Validation loss: each offset-0 sequence run whole (so the LSTM has its context), the
-/// MSE taken over the held-out tail only.
+/// MSE taken over the held-out tail only. Sequences of equal length run as one batch.
 fn validation_loss(net: &CnnLstm, p: &Prepared) -> candle_core::Result<Option<f64>> {
     if p.val.is_empty() {
         return Ok(None);
     }
-    let (mut sum, mut count) = (0.0f64, 0usize);
+    let mut by_len: std::collections::BTreeMap<(usize, usize), Vec<usize>> = Default::default();
     for &s in &p.val {
-        let len = p.x[s].len() / INPUTS;
-        let x = Tensor::from_slice(&p.x[s], (1, len, INPUTS), &Device::Cpu)?;
-        let y = Tensor::from_slice(&p.y[s], (1, len, TARGETS), &Device::Cpu)?;
-        let tail = len - p.split[s];
-        let pred = net.forward(&x, false)?.narrow(1, p.split[s], tail)?;
-        let err = (pred - y.narrow(1, p.split[s], tail)?)?.sqr()?.sum_all()?;
+        by_len.entry((p.x[s].len() / INPUTS, p.split[s])).or_default().push(s);
+    }
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for ((len, split), group) in by_len {
+        let xs: Vec<f32> = group.iter().flat_map(|&s| p.x[s].iter().copied()).collect();
+        let ys: Vec<f32> = group.iter().flat_map(|&s| p.y[s].iter().copied()).collect();
+        let b = group.len();
+        let x = Tensor::from_vec(xs, (b, len, INPUTS), &Device::Cpu)?;
+        let y = Tensor::from_vec(ys, (b, len, TARGETS), &Device::Cpu)?;
+        let tail = len - split;
+        let pred = net.forward(&x, false)?.narrow(1, split, tail)?;
+        let err = (pred - y.narrow(1, split, tail)?)?.sqr()?.sum_all()?;
         sum += err.to_scalar::<f32>()? as f64;
-        count += tail * TARGETS;
+        count += b * tail * TARGETS;
     }
     Ok(Some(sum / count as f64))
 }

@@ -115,7 +115,7 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     assert!(t["success"].is_boolean(), "{t}");
     // resume to more epochs
     let mut more = args.to_vec();
-    more[5] = "5";
+    more[6] = "5";
     more.push("--resume");
     let v = json(&simbench(&more));
     assert_eq!(v["training"]["epochs"], 5);

@@ -366,7 +366,10 @@ fn validation_loss(net: &CnnLstm, p: &Prepared) -> candle_core::Result<Option<f6
     }
     let mut by_len: std::collections::BTreeMap<(usize, usize), Vec<usize>> = Default::default();
     for &s in &p.val {
-        by_len.entry((p.x[s].len() / INPUTS, p.split[s])).or_default().push(s);
+        by_len
+            .entry((p.x[s].len() / INPUTS, p.split[s]))
+            .or_default()
+            .push(s);
     }
     let (mut sum, mut count) = (0.0f64, 0usize);
     for ((len, split), group) in by_len {

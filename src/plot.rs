@@ -92,6 +92,38 @@ pub fn line_plot(
     save_figure(&figure, png_path, svg_path)
 }
 
+/// [`line_plot`] with vertical error bars: `bars[i]` holds `(x, low, high)` for
+/// `series[i]`, drawn in its colour.
+pub fn line_plot_with_bars(
+    series: &[Series<'_>],
+    bars: &[Vec<(f64, f64, f64)>],
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    png_path: &Path,
+    svg_path: &Path,
+) -> Result<()> {
+    let mut figure = LineFigure::new(series, title, x_label, y_label)?;
+    figure.bars = bars
+        .iter()
+        .map(|b| {
+            b.iter()
+                .copied()
+                .filter(|(x, lo, hi)| x.is_finite() && lo.is_finite() && hi.is_finite())
+                .collect()
+        })
+        .collect();
+    let ys = figure.bars.iter().flatten().flat_map(|b| [b.1, b.2]);
+    let all_y: Vec<f64> = figure
+        .series
+        .iter()
+        .flat_map(|s| s.xy.iter().map(|p| p.1))
+        .chain(ys)
+        .collect();
+    figure.y_axis = LinearAxis::fit(all_y.into_iter(), &[], (0.0, 1.0), nice_step);
+    save_figure(&figure, png_path, svg_path)
+}
+
 // ---------------------------------------------------------------------------
 // Shared styling and output
 // ---------------------------------------------------------------------------
@@ -1099,6 +1131,8 @@ struct LineFigure<'a> {
     x_label: &'a str,
     y_label: &'a str,
     series: Vec<CleanSeries<'a>>,
+    /// Error bars `(x, low, high)` per series.
+    bars: Vec<Vec<(f64, f64, f64)>>,
     x_axis: LinearAxis,
     y_axis: LinearAxis,
 }
@@ -1133,6 +1167,7 @@ impl<'a> LineFigure<'a> {
             x_axis: LinearAxis::fit(all().map(|p| p.0), &[], (0.0, 1.0), nice_step),
             y_axis: LinearAxis::fit(all().map(|p| p.1), &[], (0.0, 1.0), nice_step),
             series,
+            bars: Vec::new(),
         })
     }
 
@@ -1196,6 +1231,11 @@ impl Figure for LineFigure<'_> {
             .draw()?;
         draw_frame(&chart)?;
 
+        for (bars, color) in self.bars.iter().zip(PALETTE.iter().cycle()) {
+            chart.draw_series(bars.iter().map(|&(x, lo, hi)| {
+                PathElement::new(vec![(x, lo), (x, hi)], color.stroke_width(1))
+            }))?;
+        }
         for (series, color) in self.series.iter().zip(PALETTE.iter().cycle()) {
             let style = color.stroke_width(2);
             let anno = chart.draw_series(LineSeries::new(series.xy.iter().copied(), style))?;

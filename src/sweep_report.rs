@@ -293,36 +293,31 @@ pub fn write(
                 }
             })
             .collect();
+        // each height a little to the side, so coinciding rates stay apart
+        let n = by_h.len() as f64;
+        let shift = |i: usize| 0.012 * (i as f64 - (n - 1.0) / 2.0);
         let lines: Vec<Vec<(f64, f64)>> = by_h
             .values()
-            .map(|v| v.iter().map(|p| (p.0, p.1)).collect())
+            .enumerate()
+            .map(|(i, v)| v.iter().map(|p| (p.0 + shift(i), p.1)).collect())
             .collect();
-        let lows: Vec<Vec<(f64, f64)>> = by_h
+        let bars: Vec<Vec<(f64, f64, f64)>> = by_h
             .values()
-            .map(|v| v.iter().map(|p| (p.0, p.2)).collect())
+            .enumerate()
+            .map(|(i, v)| v.iter().map(|p| (p.0 + shift(i), p.2, p.3)).collect())
             .collect();
-        let highs: Vec<Vec<(f64, f64)>> = by_h
-            .values()
-            .map(|v| v.iter().map(|p| (p.0, p.3)).collect())
-            .collect();
-        let mut series: Vec<Series> = lines
+        let series: Vec<Series> = lines
             .iter()
             .zip(&labels)
             .map(|(xy, l)| Series { label: l, xy })
             .collect();
-        if grid.trials > 1 {
-            series.extend(lows.iter().chain(&highs).map(|xy| Series { label: "", xy }));
-        }
         let name = format!("success_{}", m.replace([':', '/'], "_"));
-        plot::line_plot(
+        plot::line_plot_with_bars(
             &series,
+            &bars,
             &format!(
-                "Success rate, {m}{}",
-                if grid.trials > 1 {
-                    " (thin: Wilson 95 % bounds)"
-                } else {
-                    ""
-                }
+                "Success rate, {m} (bars: Wilson 95 % intervals, {} trials each)",
+                grid.trials
             ),
             "frequency command [Hz]",
             "success [%]",

@@ -120,7 +120,7 @@ pub fn line_plot_with_bars(
         .flat_map(|s| s.xy.iter().map(|p| p.1))
         .chain(ys)
         .collect();
-    figure.y_axis = LinearAxis::fit(all_y.into_iter(), &[], (0.0, 1.0), nice_step);
+    figure.y_axis = LinearAxis::fit(all_y, &[], (0.0, 1.0), nice_step);
     save_figure(&figure, png_path, svg_path)
 }
 

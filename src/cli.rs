@@ -37,11 +37,11 @@ enum Command {
     Bode(BodeArgs),
     /// Bilateral control with a scripted hand: free-motion tracking and action–reaction at a wall.
     Teleop(TeleopArgs),
-    /// Speed of the two-arm bilateral loop: simulated seconds per wall-clock second.
+    /// Benchmarks: the bilateral loop's real-time factor, a training mini-batch, a policy step.
     Bench(BenchArgs),
-    /// One erasing trial: the slave erases a pencil line on paper at a given height.
+    /// One erasing trial: the slave (driven by the shipped model by default) erases a pencil line.
     Erase(TaskArgs),
-    /// One slicing trial: the slave pushes a cucumber across a slicer's blade.
+    /// One slicing trial: the same model and controller push a cucumber across a slicer's blade.
     Slice(TaskArgs),
     /// Demonstrations by the simulated operator under bilateral control, as a Parquet dataset.
     Collect(CollectArgs),

@@ -45,6 +45,25 @@ fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_sha
         0.0,
         "{s}"
     );
+    // what of the paper's findings the shipped model does reproduce (the rest is the
+    // ignored test below): the commanded frequency within 10 % inside the
+    // demonstrations' range, and adapting to the demonstrations' own heights
+    let nn = &s["methods"]["nn"];
+    let err = nn["max_rel_freq_error_in_range"].as_f64().expect("error");
+    assert!(
+        err <= 0.10,
+        "NN frequency error {err} inside the demonstrations' range"
+    );
+    for h in ["3.50", "5.60"] {
+        let (n, m) = (
+            rate(&nn["by_height"][h]),
+            rate(&s["methods"]["motion-copy"]["by_height"][h]),
+        );
+        assert!(
+            n >= m && n >= 0.8,
+            "at {h} cm the NN succeeded {n}, motion copying {m}"
+        );
+    }
     for f in [
         "results.csv",
         "summary.json",

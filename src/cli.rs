@@ -133,6 +133,10 @@ struct TrainArgs {
     /// Epochs between checkpoints.
     #[arg(long, default_value_t = 50)]
     checkpoint_every: usize,
+    /// Gaussian noise on the normalised slave inputs of training windows (standard
+    /// deviation; 0, the paper's setting, adds none).
+    #[arg(long, default_value_t = 0.0)]
+    input_noise: f64,
     /// Convolution channels (the paper compared 9 and 16).
     #[arg(long, default_value_t = 16)]
     conv_channels: usize,
@@ -506,6 +510,7 @@ fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         seed: a.seed,
         val_fraction: a.val_fraction,
         checkpoint_every: a.checkpoint_every,
+        input_noise: a.input_noise,
     };
     cfg.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());

@@ -58,6 +58,9 @@ pub struct TrainingInfo {
     pub seed: u64,
     /// Trailing fraction of every sequence held out for validation.
     pub val_fraction: f64,
+    /// Noise on the training inputs (normalised standard deviation; 0 in the paper).
+    #[serde(default)]
+    pub input_noise: f64,
     /// Training loss of the last epoch (normalised MSE).
     pub final_train_loss: f64,
     /// Validation loss at the end, if any was held out.

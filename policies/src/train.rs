@@ -48,6 +48,12 @@ pub struct TrainConfig {
     pub val_fraction: f64,
     /// Epochs between checkpoints.
     pub checkpoint_every: usize,
+    /// Standard deviation of Gaussian noise added to the normalised slave inputs of
+    /// every training window (0, the paper's setting, adds none). Noise lets the network
+    /// see states a little off the demonstrations, the covariate shift of closed-loop
+    /// runs.
+    #[serde(default)]
+    pub input_noise: f64,
 }
 
 impl Default for TrainConfig {
@@ -61,6 +67,7 @@ impl Default for TrainConfig {
             seed: 0,
             val_fraction: 0.1,
             checkpoint_every: 50,
+            input_noise: 0.0,
         }
     }
 }
@@ -91,6 +98,12 @@ impl TrainConfig {
             return Err(format!(
                 "validation fraction {}: expected 0 to 0.5",
                 self.val_fraction
+            ));
+        }
+        if !(0.0..=0.5).contains(&self.input_noise) {
+            return Err(format!(
+                "input noise {}: expected a standard deviation of 0 to 0.5 (normalised units)",
+                self.input_noise
             ));
         }
         if self.checkpoint_every == 0 {
@@ -340,6 +353,25 @@ fn prepare(
     Ok(p)
 }
 
+/// `x` with seeded Gaussian noise of standard deviation `sd` on the slave's values
+/// (the frequency command stays exact).
+fn add_noise(
+    x: &Tensor,
+    sd: f64,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> candle_core::Result<Tensor> {
+    use rand::Rng;
+    let mut v = x.flatten_all()?.to_vec1::<f32>()?;
+    for row in v.chunks_mut(INPUTS) {
+        for x in &mut row[..INPUTS - 1] {
+            // Box–Muller
+            let (u1, u2): (f64, f64) = (rng.gen_range(f64::MIN_POSITIVE..1.0), rng.gen());
+            *x += (sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32;
+        }
+    }
+    Tensor::from_vec(v, x.dims(), &Device::Cpu)
+}
+
 fn batch_tensors(
     p: &Prepared,
     windows: &[(usize, usize)],
@@ -539,6 +571,7 @@ pub fn train(
             learning_rate: cfg.learning_rate,
             seed: cfg.seed,
             val_fraction: cfg.val_fraction,
+            input_noise: cfg.input_noise,
             final_train_loss: last.0,
             final_val_loss: last.1,
             wall_s,
@@ -585,6 +618,11 @@ pub fn train(
         for _ in 0..batches_per_epoch {
             let windows = draw_windows(&prep, cfg, &mut rng);
             let (x, y) = batch_tensors(&prep, &windows, cfg.window)?;
+            let x = if cfg.input_noise > 0.0 {
+                add_noise(&x, cfg.input_noise, &mut rng)?
+            } else {
+                x
+            };
             let loss = CnnLstm::mse(&net.forward(&x, true)?, &y)?;
             let grads = loss.backward()?;
             adam.update(&grads)?;
@@ -667,6 +705,7 @@ mod tests {
             seed: 3,
             val_fraction: 0.2,
             checkpoint_every: 5,
+            input_noise: 0.0,
         }
     }
 
@@ -865,5 +904,28 @@ mod tests {
         )
         .expect_err("lr");
         assert!(e.to_string().contains("learning rate"), "{e}");
+    }
+
+    #[test]
+    fn input_noise_has_its_standard_deviation_spares_the_frequency_and_is_seeded() {
+        let x = Tensor::zeros((4, 500, INPUTS), candle_core::DType::F32, &Device::Cpu).expect("x");
+        let noisy = |seed| {
+            add_noise(&x, 0.02, &mut training_data::rng(seed))
+                .and_then(|t| t.flatten_all()?.to_vec1::<f32>())
+                .expect("noise")
+        };
+        let v = noisy(1);
+        assert_eq!(v, noisy(1));
+        assert_ne!(v, noisy(2));
+        let slave: Vec<f64> = v
+            .chunks(INPUTS)
+            .flat_map(|r| r[..INPUTS - 1].iter().map(|&x| x as f64))
+            .collect();
+        let sd = (slave.iter().map(|x| x * x).sum::<f64>() / slave.len() as f64).sqrt();
+        assert!((sd - 0.02).abs() < 0.001, "standard deviation {sd}");
+        assert!(
+            v.chunks(INPUTS).all(|r| r[INPUTS - 1] == 0.0),
+            "the frequency is untouched"
+        );
     }
 }

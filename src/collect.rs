@@ -92,6 +92,29 @@ pub struct EpisodeSpec {
     pub duration_s: f64,
 }
 
+/// One arm's responses `{θ, θ̇, τ_res}` per tick from a demonstration's columns
+/// (`{arm}_theta1_rad` …); `arm` is `master` or `slave`.
+pub fn arm_states(ep: &Episode, arm: &str) -> anyhow::Result<Vec<JointState>> {
+    let col = |c: &str| {
+        ep.column(&format!("{arm}_{c}"))
+            .with_context(|| format!("the demonstration has no column {arm}_{c}"))
+    };
+    let th = [col("theta1_rad")?, col("theta2_rad")?, col("theta3_rad")?];
+    let om = [
+        col("omega1_rad_s")?,
+        col("omega2_rad_s")?,
+        col("omega3_rad_s")?,
+    ];
+    let ta = [col("tau1_nm")?, col("tau2_nm")?, col("tau3_nm")?];
+    Ok((0..ep.rows())
+        .map(|k| JointState {
+            theta_rad: th.map(|c| c[k]),
+            omega_rad_s: om.map(|c| c[k]),
+            torque_nm: ta.map(|c| c[k]),
+        })
+        .collect())
+}
+
 /// Runs one demonstration; returns its columns and manifest entry.
 pub fn demonstrate(
     device: &DeviceParams,

@@ -112,30 +112,10 @@ pub fn run(
             .map(<[f64]>::to_vec)
             .with_context(|| format!("no column {name}"))
     };
-    let state = |arm: &str| -> anyhow::Result<Vec<JointState>> {
-        let cols: Vec<Vec<f64>> = [
-            "theta1_rad",
-            "theta2_rad",
-            "theta3_rad",
-            "omega1_rad_s",
-            "omega2_rad_s",
-            "omega3_rad_s",
-            "tau1_nm",
-            "tau2_nm",
-            "tau3_nm",
-        ]
-        .iter()
-        .map(|c| col(&format!("{arm}_{c}")))
-        .collect::<anyhow::Result<_>>()?;
-        Ok((0..demo.rows())
-            .map(|k| JointState {
-                theta_rad: [cols[0][k], cols[1][k], cols[2][k]],
-                omega_rad_s: [cols[3][k], cols[4][k], cols[5][k]],
-                torque_nm: [cols[6][k], cols[7][k], cols[8][k]],
-            })
-            .collect())
-    };
-    let (master, slave) = (state("master")?, state("slave")?);
+    let (master, slave) = (
+        collect::arm_states(&demo, "master")?,
+        collect::arm_states(&demo, "slave")?,
+    );
     let mut params = erase.clone();
     params.paper_height_m = height_m;
     // the replays run on a fresh rig with another seed (another power-on: the encoders'

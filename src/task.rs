@@ -99,29 +99,9 @@ pub fn baseline_demo(device: &DeviceParams) -> anyhow::Result<Demo> {
         })
         .context("scenarios/collect.toml has no 1.22 Hz, 5.6 cm demonstration")?;
     let (ep, entry) = crate::collect::demonstrate(device, &erase, &plan.operator, spec, None)?;
-    let state = |arm: &str| -> anyhow::Result<Vec<control::JointState>> {
-        let col = |c: &str| {
-            ep.column(&format!("{arm}_{c}"))
-                .with_context(|| format!("demonstration lacks {arm}_{c}"))
-        };
-        let th = [col("theta1_rad")?, col("theta2_rad")?, col("theta3_rad")?];
-        let om = [
-            col("omega1_rad_s")?,
-            col("omega2_rad_s")?,
-            col("omega3_rad_s")?,
-        ];
-        let ta = [col("tau1_nm")?, col("tau2_nm")?, col("tau3_nm")?];
-        Ok((0..ep.rows())
-            .map(|k| control::JointState {
-                theta_rad: th.map(|c| c[k]),
-                omega_rad_s: om.map(|c| c[k]),
-                torque_nm: ta.map(|c| c[k]),
-            })
-            .collect())
-    };
     Ok(Demo {
-        master: state("master")?,
-        slave: state("slave")?,
+        master: crate::collect::arm_states(&ep, "master")?,
+        slave: crate::collect::arm_states(&ep, "slave")?,
         label_freq_hz: entry.label_freq_hz,
     })
 }

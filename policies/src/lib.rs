@@ -11,6 +11,7 @@ pub mod baselines;
 pub mod bench;
 pub mod cnn_lstm;
 pub mod dataset;
+mod kernel;
 pub mod lstm;
 pub mod model;
 pub mod train;

@@ -15,11 +15,14 @@
 //! Rows of the batch are independent, so the op splits the batch into fixed chunks of
 //! [`CHUNK_ROWS`] rows and runs them on scoped threads; each chunk's `∂L/∂W_hh` is summed
 //! in chunk order, so results do not depend on the number of threads. The per-step
-//! products go through `matrixmultiply`'s strided `sgemm`.
+//! products use [`crate::kernel`], with the recurrent weights packed once per call; the
+//! large products over all steps go through `matrixmultiply`'s strided `sgemm`.
 
 use std::sync::{Arc, Mutex};
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
+
+use crate::kernel::{gemm_acc, Packed};
 
 /// Batch rows per work unit of the fused op.
 pub const CHUNK_ROWS: usize = 16;
@@ -144,8 +147,10 @@ struct Weights {
     w_ih: Vec<f32>,
     /// `b_ih + b_hh` `[4H]`.
     bias: Vec<f32>,
-    /// `W_hh` `[4H, H]`.
-    w_hh: Vec<f32>,
+    /// `W_hhᵀ` `[H, 4H]`, packed for the forward recurrence.
+    w_hh_t: Packed,
+    /// `W_hh` `[4H, H]`, packed for the backward recurrence.
+    w_hh: Packed,
     inputs: usize,
     hidden: usize,
 }
@@ -162,7 +167,8 @@ impl Weights {
         Self {
             w_ih,
             bias,
-            w_hh: w_hh.to_vec(),
+            w_hh_t: Packed::from_transposed(w_hh, g4, hidden),
+            w_hh: Packed::from_rows(w_hh, g4, hidden),
             inputs,
             hidden,
         }
@@ -202,7 +208,7 @@ fn forward_chunk(
         }
         if t > 0 {
             // z (rows×4H) += h (rows×H) · W_hhᵀ (W_hh stored 4H×H)
-            gemm(rows, g4, hd, &h, false, &w.w_hh, true, 1.0, &mut z);
+            gemm_acc(rows, &h, hd, &w.w_hh_t, &mut z, g4);
         }
         for r in 0..rows {
             let (zr, cr, hr) = (
@@ -265,17 +271,8 @@ fn backward_chunk(
             dz[o * 4..o * 4 + g4].copy_from_slice(zr);
         }
         // dh_{t-1} (rows×H) = dz_t (rows×4H) · W_hh (4H×H)
-        gemm(
-            rows,
-            hd,
-            g4,
-            &dz_t,
-            false,
-            &w.w_hh,
-            false,
-            0.0,
-            &mut dh_next,
-        );
+        dh_next.fill(0.0);
+        gemm_acc(rows, &dz_t, g4, &w.w_hh, &mut dh_next, hd);
     }
     // ∂L/∂W_hh (4H×H) = Σ_{r,t} dz[r,t]ᵀ · h[r,t-1]: one product over all steps.
     let mut h_prev = vec![0.0f32; n * hd];

@@ -166,6 +166,7 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    #[allow(clippy::too_many_arguments)]
     fn reference(
         rows: usize,
         a: &[f32],

@@ -9,6 +9,7 @@
 
 pub mod baselines;
 pub mod bench;
+mod cell;
 pub mod cnn_lstm;
 pub mod dataset;
 mod kernel;

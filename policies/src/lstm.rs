@@ -22,6 +22,7 @@ use std::sync::{Arc, Mutex};
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
+use crate::cell;
 use crate::kernel::{gemm_acc, Packed};
 
 /// Batch rows per work unit of the fused op.
@@ -71,39 +72,6 @@ pub(crate) fn gemm(
             n as isize,
             1,
         );
-    }
-}
-
-#[inline]
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
-}
-
-/// `tanh x = 2σ(2x) − 1`: one `exp` instead of libm's `tanhf` (which goes through
-/// `expm1f` and was a sixth of the training time); absolute error below 1e-7.
-#[inline]
-fn tanh(x: f32) -> f32 {
-    2.0 * sigmoid(2.0 * x) - 1.0
-}
-
-/// Applies the gate nonlinearities to `z` (4H pre-activations, in place) and advances
-/// the cell `c` and hidden `h` (H each). The one kernel both the sequence op and
-/// [`LstmState::step`] use.
-#[inline]
-fn cell(z: &mut [f32], c: &mut [f32], h: &mut [f32]) {
-    let hd = c.len();
-    for j in 0..hd {
-        let i = sigmoid(z[j]);
-        let f = sigmoid(z[hd + j]);
-        let g = tanh(z[2 * hd + j]);
-        let o = sigmoid(z[3 * hd + j]);
-        let cj = f * c[j] + i * g;
-        c[j] = cj;
-        h[j] = o * tanh(cj);
-        z[j] = i;
-        z[hd + j] = f;
-        z[2 * hd + j] = g;
-        z[3 * hd + j] = o;
     }
 }
 
@@ -184,7 +152,9 @@ impl Weights {
     }
 }
 
-/// Forward over one chunk of rows: writes `h`, `gates`, `cells` for those rows.
+/// Forward over one chunk of rows: writes `h`, `gates`, `cells` for those rows. The
+/// input projection goes straight into `gates`, which each step then overwrites with
+/// its activated gates.
 fn forward_chunk(
     x: &[f32],
     w: &Weights,
@@ -196,18 +166,17 @@ fn forward_chunk(
     let hd = w.hidden;
     let rows = h_out.len() / (t_len * hd);
     let g4 = 4 * hd;
-    let mut xp = vec![0.0f32; rows * t_len * g4];
-    w.project(x, rows * t_len, &mut xp);
+    w.project(x, rows * t_len, gates);
     let mut h = vec![0.0f32; rows * hd];
     let mut c = vec![0.0f32; rows * hd];
     let mut z = vec![0.0f32; rows * g4];
     for t in 0..t_len {
         for r in 0..rows {
             let src = (r * t_len + t) * g4;
-            z[r * g4..(r + 1) * g4].copy_from_slice(&xp[src..src + g4]);
+            z[r * g4..(r + 1) * g4].copy_from_slice(&gates[src..src + g4]);
         }
         if t > 0 {
-            // z (rows×4H) += h (rows×H) · W_hhᵀ (W_hh stored 4H×H)
+            // z (rows×4H) += h (rows×H) · W_hhᵀ
             gemm_acc(rows, &h, hd, &w.w_hh_t, &mut z, g4);
         }
         for r in 0..rows {
@@ -216,7 +185,7 @@ fn forward_chunk(
                 &mut c[r * hd..(r + 1) * hd],
                 &mut h[r * hd..(r + 1) * hd],
             );
-            cell(zr, cr, hr);
+            cell::forward(zr, cr, hr);
             let o = (r * t_len + t) * hd;
             h_out[o..o + hd].copy_from_slice(hr);
             cells[o..o + hd].copy_from_slice(cr);
@@ -232,62 +201,64 @@ struct ChunkGrads {
     w_hh: Vec<f32>,
 }
 
+/// Backward over one chunk of rows. `gates` holds the chunk's activated gates and is
+/// overwritten, step by step, with `∂L/∂z`, which the products over all steps then use.
 fn backward_chunk(
     x: &[f32],
     w: &Weights,
     t_len: usize,
     h_seq: &[f32],
     grad_h: &[f32],
-    cache: (&[f32], &[f32]),
+    (gates, cells): (&mut [f32], &[f32]),
     dx: &mut [f32],
 ) -> ChunkGrads {
-    let (gates, cells) = cache;
     let hd = w.hidden;
     let rows = h_seq.len() / (t_len * hd);
     let g4 = 4 * hd;
     let n = rows * t_len;
-    let mut dz = vec![0.0f32; n * g4];
     let mut dh_next = vec![0.0f32; rows * hd];
     let mut dc_next = vec![0.0f32; rows * hd];
     let mut dz_t = vec![0.0f32; rows * g4];
+    let zeros = vec![0.0f32; hd];
     for t in (0..t_len).rev() {
         for r in 0..rows {
             let o = (r * t_len + t) * hd;
-            let a = &gates[o * 4..o * 4 + g4];
-            let zr = &mut dz_t[r * g4..(r + 1) * g4];
-            for j in 0..hd {
-                let (i, f, g, og) = (a[j], a[hd + j], a[2 * hd + j], a[3 * hd + j]);
-                let ct = cells[o + j];
-                let c_prev = if t > 0 { cells[o - hd + j] } else { 0.0 };
-                let tc = tanh(ct);
-                let dh = grad_h[o + j] + dh_next[r * hd + j];
-                let dc = dh * og * (1.0 - tc * tc) + dc_next[r * hd + j];
-                zr[j] = dc * g * i * (1.0 - i);
-                zr[hd + j] = dc * c_prev * f * (1.0 - f);
-                zr[2 * hd + j] = dc * i * (1.0 - g * g);
-                zr[3 * hd + j] = dh * tc * og * (1.0 - og);
-                dc_next[r * hd + j] = dc * f;
-            }
-            dz[o * 4..o * 4 + g4].copy_from_slice(zr);
+            let a = &mut gates[o * 4..o * 4 + g4];
+            let c_prev = if t > 0 { &cells[o - hd..o] } else { &zeros[..] };
+            let rh = r * hd..(r + 1) * hd;
+            cell::backward(
+                a,
+                (&cells[o..o + hd], c_prev),
+                (&grad_h[o..o + hd], &dh_next[rh.clone()]),
+                &mut dc_next[rh],
+            );
+            dz_t[r * g4..(r + 1) * g4].copy_from_slice(a);
         }
         // dh_{t-1} (rows×H) = dz_t (rows×4H) · W_hh (4H×H)
         dh_next.fill(0.0);
         gemm_acc(rows, &dz_t, g4, &w.w_hh, &mut dh_next, hd);
     }
-    // ∂L/∂W_hh (4H×H) = Σ_{r,t} dz[r,t]ᵀ · h[r,t-1]: one product over all steps.
-    let mut h_prev = vec![0.0f32; n * hd];
-    for r in 0..rows {
-        for t in 1..t_len {
-            let o = (r * t_len + t) * hd;
-            h_prev[o..o + hd].copy_from_slice(&h_seq[o - hd..o]);
-        }
-    }
+    let dz: &[f32] = gates;
+    // ∂L/∂W_hh (4H×H) = Σ_{r,t≥1} dz[r,t]ᵀ · h[r,t-1]: one product per row over its steps.
     let mut dw_hh = vec![0.0f32; g4 * hd];
-    gemm(g4, hd, n, &dz, true, &h_prev, false, 0.0, &mut dw_hh);
+    for r in (0..rows).filter(|_| t_len > 1) {
+        let (zs, hs) = (r * t_len * g4, r * t_len * hd);
+        gemm(
+            g4,
+            hd,
+            t_len - 1,
+            &dz[zs + g4..zs + t_len * g4],
+            true,
+            &h_seq[hs..hs + (t_len - 1) * hd],
+            false,
+            1.0,
+            &mut dw_hh,
+        );
+    }
     // ∂L/∂x = dz · W_ih; ∂L/∂W_ih = dzᵀ · x; ∂L/∂b = Σ dz
-    gemm(n, w.inputs, g4, &dz, false, &w.w_ih, false, 0.0, dx);
+    gemm(n, w.inputs, g4, dz, false, &w.w_ih, false, 0.0, dx);
     let mut dw_ih = vec![0.0f32; g4 * w.inputs];
-    gemm(g4, w.inputs, n, &dz, true, x, false, 0.0, &mut dw_ih);
+    gemm(g4, w.inputs, n, dz, true, x, false, 0.0, &mut dw_ih);
     let mut w_aug = vec![0.0f32; g4 * (w.inputs + 1)];
     for (g, row) in w_aug.chunks_mut(w.inputs + 1).enumerate() {
         row[..w.inputs].copy_from_slice(&dw_ih[g * w.inputs..(g + 1) * w.inputs]);
@@ -405,19 +376,27 @@ impl CustomOp3 for FusedLstm {
         let (b, t_len, hd) = res.dims3()?;
         let inputs = x.dim(2)?;
         let g4 = 4 * hd;
-        let xs = x.flatten_all()?.to_vec1::<f32>()?;
-        let w = Weights::new(
-            &w_aug.flatten_all()?.to_vec1::<f32>()?,
-            &w_hh.flatten_all()?.to_vec1::<f32>()?,
-            inputs,
-            hd,
-        );
-        let h_seq = res.flatten_all()?.to_vec1::<f32>()?;
-        let grad_h = grad_res.contiguous()?.flatten_all()?.to_vec1::<f32>()?;
+        let grad_res = grad_res.contiguous()?;
+        let guards = [x, w_aug, w_hh, res, &grad_res].map(|t| t.storage_and_layout());
+        let [xs, w_aug_s, w_hh_s, h_seq, grad_h] = {
+            let mut it = guards
+                .iter()
+                .zip(["x", "[W_ih | b]", "W_hh", "h", "∂L/∂h"])
+                .map(|((s, l), what)| match &**s {
+                    candle_core::Storage::Cpu(cs) => contiguous(cs, l, what),
+                    _ => candle_core::bail!("fused LSTM: {what} must be on the CPU"),
+                });
+            let mut next = || {
+                it.next()
+                    .unwrap_or_else(|| candle_core::bail!("fused LSTM: operand count"))
+            };
+            [next()?, next()?, next()?, next()?, next()?]
+        };
+        let w = Weights::new(w_aug_s, w_hh_s, inputs, hd);
         let cached = self.cache.lock().ok().and_then(|mut c| c.take());
-        let cache = match cached {
+        let mut cache = match cached {
             Some(c) => c,
-            None => self.forward_cpu(&xs, &w, (b, t_len)).1,
+            None => self.forward_cpu(xs, &w, (b, t_len)).1,
         };
         let mut dx = vec![0.0f32; b * t_len * inputs];
         let per_h = CHUNK_ROWS * t_len * hd;
@@ -426,21 +405,26 @@ impl CustomOp3 for FusedLstm {
         let parts: Vec<Mutex<Option<ChunkGrads>>> =
             (0..n_chunks).map(|_| Mutex::new(None)).collect();
         {
-            let dxs: Vec<_> = dx.chunks_mut(per_x).map(Mutex::new).collect();
+            let work: Vec<_> = dx
+                .chunks_mut(per_x)
+                .zip(cache.gates.chunks_mut(per_h * 4))
+                .map(Mutex::new)
+                .collect();
             par_chunks(n_chunks, |k| {
                 let lo = k * per_h;
                 let hi = (lo + per_h).min(h_seq.len());
                 let xlo = k * per_x;
                 let xhi = (xlo + per_x).min(xs.len());
-                if let (Ok(mut dxk), Ok(mut part)) = (dxs[k].lock(), parts[k].lock()) {
+                if let (Ok(mut wk), Ok(mut part)) = (work[k].lock(), parts[k].lock()) {
+                    let (dxk, gk) = &mut *wk;
                     *part = Some(backward_chunk(
                         &xs[xlo..xhi],
                         &w,
                         t_len,
                         &h_seq[lo..hi],
                         &grad_h[lo..hi],
-                        (&cache.gates[lo * 4..hi * 4], &cache.cells[lo..hi]),
-                        &mut dxk,
+                        (gk, &cache.cells[lo..hi]),
+                        dxk,
                     ));
                 }
             });
@@ -512,7 +496,7 @@ impl LstmState {
         let hd = self.h.len();
         self.z.copy_from_slice(xproj);
         gemm(1, 4 * hd, hd, &self.h, false, w_hh, true, 1.0, &mut self.z);
-        cell(&mut self.z, &mut self.c, &mut self.h);
+        cell::forward(&mut self.z, &mut self.c, &mut self.h);
         &self.h
     }
 

@@ -50,7 +50,7 @@ def main():
     torch.manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, "
           f"mini-batch {args.batch} x {args.window}")
-    print(f"{'network':<22}{'fwd ms':>9}{'bwd ms':>9}{'adam ms':>9}{'total ms':>10}{'samples/s':>12}")
+    print(f"{'network':<22}{'fwd ms':>9}{'bwd ms':>9}{'adam ms':>9}{'total ms':>10}{'best ms':>9}{'samples/s':>12}")
     for hidden, layers in [(50, 1), (64, 2)]:
         net = CnnLstm(hidden=hidden, layers=layers)
         opt = torch.optim.Adam(net.parameters(), lr=1e-3)
@@ -75,7 +75,7 @@ def main():
         med = lambda v: statistics.median(v) * 1e3
         total = med(t)
         name = f"CNN(16)+LSTM({hidden}x{layers})"
-        print(f"{name:<22}{med(f):>9.1f}{med(b):>9.1f}{med(u):>9.2f}{total:>10.1f}"
+        print(f"{name:<22}{med(f):>9.1f}{med(b):>9.1f}{med(u):>9.2f}{total:>10.1f}{min(t) * 1e3:>9.1f}"
               f"{args.batch * args.window / total * 1e3:>12.0f}")
 
 

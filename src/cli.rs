@@ -732,18 +732,19 @@ fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
         ));
     }
     let mut text = format!(
-        "training mini-batch 100 × 300 steps, {threads} threads\n{:<24} {:>10} {:>9} {:>10} {:>8} {:>9} {:>11} {:>14}\n",
-        "network", "lstm", "fwd ms", "bwd ms", "adam ms", "total ms", "samples/s", "1500 epochs"
+        "training mini-batch 100 × 300 steps, {threads} threads (medians; best: the fastest batch)\n{:<24} {:>10} {:>9} {:>10} {:>8} {:>9} {:>8} {:>11} {:>14}\n",
+        "network", "lstm", "fwd ms", "bwd ms", "adam ms", "total ms", "best ms", "samples/s", "1500 epochs"
     );
     for (c, t) in &rows {
         text += &format!(
-            "{:<24} {:>10} {:>9.1} {:>10.1} {:>8.1} {:>9.1} {:>11.0} {:>10.1} min\n",
+            "{:<24} {:>10} {:>9.1} {:>10.1} {:>8.1} {:>9.1} {:>8.1} {:>11.0} {:>10.1} min\n",
             format!("CNN({})+LSTM({}×{})", c.conv_channels, c.hidden, c.layers),
             t.lstm,
             t.forward_ms,
             t.backward_ms,
             t.update_ms,
             t.total_ms,
+            t.best_ms,
             t.samples_per_s,
             batches * t.total_ms / 60e3
         );

@@ -32,6 +32,9 @@ pub struct BatchTiming {
     pub update_ms: f64,
     /// Whole mini-batch [ms].
     pub total_ms: f64,
+    /// Fastest whole mini-batch [ms]: on a shared machine the least disturbed figure,
+    /// the one to compare builds by.
+    pub best_ms: f64,
     /// Training samples (window steps) per second.
     pub samples_per_s: f64,
 }
@@ -85,6 +88,7 @@ pub fn training_batch(
         }
     }
     let total_ms = median(&mut t);
+    let best_ms = t.first().copied().unwrap_or(f64::NAN);
     Ok(BatchTiming {
         lstm: match lstm {
             LstmImpl::Fused => "fused",
@@ -97,6 +101,7 @@ pub fn training_batch(
         backward_ms: median(&mut b),
         update_ms: median(&mut u),
         total_ms,
+        best_ms,
         samples_per_s: (batch * window) as f64 / (total_ms * 1e-3),
     })
 }

@@ -277,6 +277,10 @@ struct TaskArgs {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Write the trial's time series to this CSV file: time, the slave's response and
+    /// command (θ, θ̇, τ per joint) and the environment's force, every millisecond.
+    #[arg(long, value_name = "PATH.csv")]
+    trace: Option<PathBuf>,
     /// Device file.
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
@@ -999,7 +1003,10 @@ fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()> {
     } else {
         "simbench_slice"
     })?;
-    let (report, _) = task::run(
+    if let Some(p) = &args.trace {
+        prepare_out_file(p)?;
+    }
+    let (report, log) = task::run(
         &scenario,
         &device,
         &policy,
@@ -1008,6 +1015,9 @@ fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()> {
         &task::DriverCache::default(),
         rec.as_ref(),
     )?;
+    if let Some(p) = &args.trace {
+        log.write_csv(p, 1)?;
+    }
     if let Some(r) = &rec {
         r.describe("run/result", "result", &serde_json::to_value(&report)?)?;
         r.finish();
@@ -1027,6 +1037,31 @@ fn emit(text: &str) -> anyhow::Result<()> {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         other => other.context("writing to stdout"),
     }
+}
+
+/// Fails with a clear message, before any work, if the file `path` cannot be written.
+fn prepare_out_file(path: &Path) -> anyhow::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "{}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    let probe = dir.join(".simbench-write-test");
+    std::fs::write(&probe, b"").with_context(|| {
+        format!(
+            "{}: directory {} is not writable",
+            path.display(),
+            dir.display()
+        )
+    })?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
 }
 
 /// Creates `dir` (and parents), failing with a clear message if it cannot be written.

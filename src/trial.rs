@@ -58,6 +58,39 @@ impl TrialLog {
             },
         }
     }
+
+    /// Writes the log as CSV, one row per `every`-th tick: time, the slave's response
+    /// and command (θ, θ̇, τ of each joint) and the environment's force on the tool.
+    /// Written under a temporary name and renamed, so a failed write leaves no partial
+    /// file.
+    pub fn write_csv(&self, path: &std::path::Path, every: usize) -> anyhow::Result<()> {
+        use anyhow::Context;
+        use std::fmt::Write as _;
+        let mut text = String::from("time_s");
+        for who in ["slave", "cmd"] {
+            for (q, unit) in [("theta", "rad"), ("omega", "rad_s"), ("torque", "nm")] {
+                for j in 1..=3 {
+                    let _ = write!(text, ",{who}_{q}{j}_{unit}");
+                }
+            }
+        }
+        text.push_str(",env_force_x_n,env_force_y_n,env_force_z_n\n");
+        for k in (0..self.time_s.len()).step_by(every.max(1)) {
+            let _ = write!(text, "{:.3}", self.time_s[k]);
+            for s in [&self.slave[k], &self.command[k]] {
+                for v in s.to_array() {
+                    let _ = write!(text, ",{v:.6e}");
+                }
+            }
+            for v in self.env_force_n[k] {
+                let _ = write!(text, ",{v:.6e}");
+            }
+            text.push('\n');
+        }
+        let tmp = path.with_extension("csv.part");
+        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+    }
 }
 
 /// Time from a policy's observation to its answer reaching the controller [s].

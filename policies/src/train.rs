@@ -12,7 +12,8 @@
 //!
 //! The output directory holds `loss.csv` (one row per epoch), `checkpoint/` (model,
 //! Adam moments and progress, every [`TrainConfig::checkpoint_every`] epochs and when
-//! interrupted) and, at the end, the model (`model.safetensors`, `config.json`).
+//! interrupted), `snapshots/epoch-NNNNN/` (the model of every scheduled checkpoint, see
+//! [`snapshot_dir`]) and, at the end, the model (`model.safetensors`, `config.json`).
 
 use std::collections::HashMap;
 use std::io::Write;
@@ -305,6 +306,13 @@ struct CheckpointState {
 }
 
 const CHECKPOINT_DIR: &str = "checkpoint";
+
+/// Where a run keeps the model of its scheduled checkpoint at `epoch`: every one is
+/// kept (a 50 × 1 model is 59 KB), so models can be chosen afterwards by how they
+/// behave in closed loop (`simbench select`) rather than by their loss.
+pub fn snapshot_dir(out: &Path, epoch: usize) -> PathBuf {
+    out.join("snapshots").join(format!("epoch-{epoch:05}"))
+}
 const STATE_FILE: &str = "state.json";
 const OPTIMIZER_FILE: &str = "optimizer.safetensors";
 /// The per-epoch loss log.
@@ -603,6 +611,13 @@ pub fn train(
         std::fs::rename(path.with_extension("partial"), &path).map_err(io(&path))
     };
 
+    if !resume {
+        // a fresh run (into an empty or --force'd directory): no snapshots of another run
+        let old = out.join("snapshots");
+        if old.exists() {
+            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+    }
     let _ = on_event(TrainEvent::Start {
         first_epoch,
         epochs: cfg.epochs,
@@ -658,8 +673,16 @@ pub fn train(
         if on_event(TrainEvent::Epoch(stats)).is_break() {
             stop = true;
         }
-        if stop || epoch % cfg.checkpoint_every == 0 || epoch == cfg.epochs {
+        let scheduled = epoch % cfg.checkpoint_every == 0 || epoch == cfg.epochs;
+        if stop || scheduled {
             checkpoint(&net, &adam, epoch, last, stats.elapsed_s)?;
+        }
+        if scheduled {
+            model::save(
+                &snapshot_dir(out, epoch),
+                &net,
+                &model_config(epoch, last, stats.elapsed_s),
+            )?;
         }
         if stop && epoch < cfg.epochs {
             return Err(TrainError::Interrupted {
@@ -764,6 +787,17 @@ mod tests {
         );
         let csv = std::fs::read_to_string(c.join(LOSS_FILE)).expect("loss.csv");
         assert_eq!(csv.lines().count(), 11);
+        // every scheduled checkpoint left a snapshot; the last one is the final model
+        let snaps: Vec<_> = std::fs::read_dir(a.join("snapshots"))
+            .expect("snapshots")
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        assert_eq!(snaps, ["epoch-00005", "epoch-00010"]);
+        assert_eq!(weights(&snapshot_dir(&a, 10)), weights(&a));
+        let (_, cfg5) = model::load(&snapshot_dir(&c, 5)).expect("snapshot loads");
+        assert_eq!(cfg5.training.epochs, 5);
         // another seed is another model
         let d = out_dir("repro-d");
         go(

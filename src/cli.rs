@@ -7,8 +7,8 @@ use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 
 use crate::{
-    bench, bode, collect, dataset_plot, plot, record, replay, sweep, sweep_report, task, teleop,
-    training,
+    bench, bode, collect, dataset_plot, plot, record, replay, select, sweep, sweep_report, task,
+    teleop, training,
 };
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
@@ -51,6 +51,8 @@ enum Command {
     Sweep(SweepArgs),
     /// Merge the results of sweep shards (`sweep --shard K/N`) into one report.
     Merge(MergeArgs),
+    /// Rank a training run's snapshots by closed-loop success on a validation grid.
+    Select(SelectArgs),
     /// The preliminary experiment (§IV-B): replay a fast demonstration's master vs slave responses.
     Replay(ReplayArgs),
     /// Figures of a dataset or a run.
@@ -84,6 +86,30 @@ struct SweepArgs {
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
     /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct SelectArgs {
+    /// A training run's output directory (its snapshots/ are ranked), or a directory of
+    /// model directories.
+    #[arg(long)]
+    models: PathBuf,
+    /// Validation grid. Default: scenarios/select-erase.toml (heights, frequencies and
+    /// seeds disjoint from the evaluation grid).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Output directory (results.csv, select.csv).
+    #[arg(long, default_value = "out/select")]
+    out: PathBuf,
+    /// Trials simulated in parallel.
+    #[arg(long, default_value_t = default_jobs())]
+    jobs: usize,
+    /// Device file.
+    #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
+    device: PathBuf,
+    /// Print the ranking as JSON.
     #[arg(long)]
     json: bool,
 }
@@ -422,6 +448,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => run_train(args),
         Command::Sweep(args) => run_sweep(args),
         Command::Merge(args) => run_merge(args),
+        Command::Select(args) => run_select(args),
     }
 }
 
@@ -484,6 +511,36 @@ fn run_sweep(a: SweepArgs) -> anyhow::Result<()> {
                 + &format!("  wall time {wall:.1} s on {} threads\n", a.jobs)),
         )
     }
+}
+
+fn run_select(a: SelectArgs) -> anyhow::Result<()> {
+    let path = a
+        .grid
+        .clone()
+        .unwrap_or_else(|| task::scenarios_dir().join("select-erase.toml"));
+    let grid = sweep::SweepGrid::load(&path)?;
+    if a.jobs == 0 {
+        bail!("--jobs 0: expected at least one thread");
+    }
+    let models = select::candidates(&a.models)?;
+    let device = sim::DeviceParams::load(&a.device)?;
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let ranked = select::run(&grid, &models, &device, a.jobs, &a.out, progress)?;
+    if a.json {
+        return emit(&format!("{}\n", serde_json::to_string_pretty(&ranked)?));
+    }
+    let mut text = select::table(&ranked);
+    if let Some(best) = ranked.first() {
+        text += &format!(
+            "best: {} ({}/{} on {}); ranking in {}\n",
+            best.model.display(),
+            best.successes,
+            best.trials,
+            path.display(),
+            a.out.join("select.csv").display()
+        );
+    }
+    emit(&text)
 }
 
 fn run_merge(a: MergeArgs) -> anyhow::Result<()> {

@@ -16,6 +16,7 @@ mod progress;
 mod record;
 mod replay;
 mod rigloop;
+mod select;
 mod sweep;
 mod sweep_report;
 mod task;

@@ -119,6 +119,44 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     more.push("--resume");
     let v = json(&simbench(&more));
     assert_eq!(v["training"]["epochs"], 5);
+
+    // the run kept a snapshot at its end; `select` ranks the snapshots in closed loop
+    let grid = dir.join("select.toml");
+    std::fs::write(
+        &grid,
+        "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.04]\nheights_cm = [4.2, 6.2]\ntrials = 1\nseed = 100\nduration_s = 3.0\n",
+    )
+    .expect("grid");
+    let sel = dir.join("select");
+    let ranked = json(&simbench(&[
+        "select",
+        "--models",
+        m,
+        "--grid",
+        grid.to_str().expect("utf8"),
+        "--out",
+        sel.to_str().expect("utf8"),
+        "--json",
+    ]));
+    let ranked = ranked.as_array().expect("a ranking");
+    let epochs: std::collections::BTreeSet<u64> = ranked
+        .iter()
+        .map(|c| c["epoch"].as_u64().expect("epoch"))
+        .collect();
+    assert_eq!(
+        epochs,
+        [3, 5].into(),
+        "the snapshots of epochs 3 and 5: {ranked:?}"
+    );
+    for c in ranked {
+        assert_eq!(c["trials"], 2, "{c}");
+    }
+    let csv = std::fs::read_to_string(sel.join("select.csv")).expect("select.csv");
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert_clean_error(
+        &simbench(&["select", "--models", d]),
+        "no model directories",
+    );
 }
 
 #[test]

@@ -1,0 +1,162 @@
+//! `simbench select`: choose among a training run's snapshots by how they behave in
+//! closed loop, not by their loss.
+//!
+//! A lower validation loss does not mean a better controller: an autonomous run feeds
+//! the network its own consequences, and small errors compound (the shipped run's
+//! epoch-550 model erased at 4.7 cm where its final model, with a lower loss, did
+//! not). Every snapshot runs the trials of a *validation* grid
+//! (`scenarios/select-erase.toml`: heights, frequencies and seeds disjoint from the
+//! evaluation grid `sweep-erase.toml`, so choosing on it does not tune to the test);
+//! the best is the one with the most successes, then the highest mean erased fraction,
+//! then the lower validation loss.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use serde::Serialize;
+use sim::DeviceParams;
+
+use crate::sweep::{self, SweepGrid, TrialRow};
+
+/// One candidate's closed-loop record on the validation grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    /// The model directory.
+    pub model: PathBuf,
+    /// Epochs it was trained for.
+    pub epoch: usize,
+    /// Its final training loss (normalised MSE).
+    pub train_loss: f64,
+    /// Its validation loss, if the run held data out.
+    pub val_loss: Option<f64>,
+    /// Successful trials.
+    pub successes: usize,
+    /// Trials run.
+    pub trials: usize,
+    /// Mean erased fraction over the trials.
+    pub mean_erased_fraction: f64,
+}
+
+/// The model directories to choose from: `dir/snapshots/*` for a training run's
+/// directory (and the run's final model), or every model directory directly in `dir`.
+pub fn candidates(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let snaps = dir.join("snapshots");
+    let root = if snaps.is_dir() {
+        snaps
+    } else {
+        dir.to_path_buf()
+    };
+    let mut out: Vec<PathBuf> = std::fs::read_dir(&root)
+        .with_context(|| format!("cannot read {}", root.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join(policies::model::CONFIG_FILE).is_file())
+        .collect();
+    out.sort();
+    if out.is_empty() {
+        bail!(
+            "{}: no model directories (with {}) found; expected a training run's output (with snapshots/) or a directory of models",
+            dir.display(),
+            policies::model::CONFIG_FILE
+        );
+    }
+    Ok(out)
+}
+
+/// Runs `grid` (its methods replaced by the candidates) and ranks the candidates, best
+/// first. Results go to `out` (`results.csv` and `sweep.json`, as a sweep's).
+pub fn run(
+    grid: &SweepGrid,
+    models: &[PathBuf],
+    device: &DeviceParams,
+    jobs: usize,
+    out: &Path,
+    progress: bool,
+) -> anyhow::Result<Vec<Candidate>> {
+    let mut methods = Vec::with_capacity(models.len());
+    for m in models {
+        let s = m
+            .to_str()
+            .with_context(|| format!("{}: the path is not UTF-8", m.display()))?;
+        if s.contains(',') {
+            bail!("{s}: a model path may not contain a comma");
+        }
+        methods.push(s.to_string());
+    }
+    let grid = SweepGrid {
+        methods,
+        ..grid.clone()
+    };
+    grid.validate()?;
+    let rows = sweep::run(&grid, device, None, jobs, out, progress)?;
+    let mut ranked = Vec::with_capacity(models.len());
+    for (m, name) in models.iter().zip(&grid.methods) {
+        let (_, cfg) = policies::model::load(m)
+            .with_context(|| format!("{}: loading the model", m.display()))?;
+        let mine: Vec<&TrialRow> = rows.iter().filter(|r| &r.method == name).collect();
+        let n = mine.len();
+        ranked.push(Candidate {
+            model: m.clone(),
+            epoch: cfg.training.epochs,
+            train_loss: cfg.training.final_train_loss,
+            val_loss: cfg.training.final_val_loss,
+            successes: mine.iter().filter(|r| r.success).count(),
+            trials: n,
+            mean_erased_fraction: mine.iter().map(|r| r.erased_fraction).sum::<f64>()
+                / n.max(1) as f64,
+        });
+    }
+    ranked.sort_by(|a, b| {
+        b.successes
+            .cmp(&a.successes)
+            .then(b.mean_erased_fraction.total_cmp(&a.mean_erased_fraction))
+            .then(
+                a.val_loss
+                    .unwrap_or(f64::INFINITY)
+                    .total_cmp(&b.val_loss.unwrap_or(f64::INFINITY)),
+            )
+    });
+    write_csv(&out.join("select.csv"), &ranked)?;
+    Ok(ranked)
+}
+
+fn write_csv(path: &Path, ranked: &[Candidate]) -> anyhow::Result<()> {
+    let mut text = String::from(
+        "rank,model,epoch,train_loss,val_loss,successes,trials,mean_erased_fraction\n",
+    );
+    for (i, c) in ranked.iter().enumerate() {
+        text += &format!(
+            "{},{},{},{:.6e},{},{},{},{:.4}\n",
+            i + 1,
+            c.model.display(),
+            c.epoch,
+            c.train_loss,
+            c.val_loss.map(|v| format!("{v:.6e}")).unwrap_or_default(),
+            c.successes,
+            c.trials,
+            c.mean_erased_fraction
+        );
+    }
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The ranking as a table, best first.
+pub fn table(ranked: &[Candidate]) -> String {
+    let mut s = format!(
+        "{:>4} {:>6} {:>11} {:>11} {:>9} {:>8}  model\n",
+        "rank", "epoch", "train loss", "val loss", "success", "erased"
+    );
+    for (i, c) in ranked.iter().enumerate() {
+        s += &format!(
+            "{:>4} {:>6} {:>11.3e} {:>11} {:>4}/{:<4} {:>8.3}  {}\n",
+            i + 1,
+            c.epoch,
+            c.train_loss,
+            c.val_loss.map(|v| format!("{v:.3e}")).unwrap_or("-".into()),
+            c.successes,
+            c.trials,
+            c.mean_erased_fraction,
+            c.model.display()
+        );
+    }
+    s
+}

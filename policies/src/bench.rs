@@ -73,7 +73,10 @@ pub fn training_batch(
     let (mut f, mut b, mut u, mut t) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for rep in 0..=reps {
         let t0 = Instant::now();
-        let loss = CnnLstm::mse(&net.forward_with(&x, true, lstm)?, &y)?;
+        let loss = match lstm {
+            LstmImpl::Fused => net.training_loss(&x, &y)?,
+            LstmImpl::CandleNn => CnnLstm::mse(&net.forward_with(&x, true, lstm)?, &y)?,
+        };
         let _ = loss.to_scalar::<f32>()?;
         let t1 = Instant::now();
         let grads = loss.backward()?;

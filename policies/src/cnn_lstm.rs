@@ -22,6 +22,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::features::{FusedFeatures, FusedHeadMse};
 use crate::lstm::{lstm_layer, LstmState};
 use crate::training_data::{INPUTS, TARGETS};
 
@@ -223,6 +224,59 @@ impl CnnLstm {
     /// In training mode batch norm uses the batch's statistics and updates its running
     /// ones; otherwise it uses the running ones.
     fn features(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
+        if train {
+            self.features_fused(x)
+        } else {
+            self.features_ops(x, false)
+        }
+    }
+
+    /// Training-mode features as one fused op ([`crate::features`]), updating the
+    /// running statistics from the batch's.
+    fn features_fused(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        let (c, k) = (self.cfg.conv_channels, self.cfg.kernel);
+        let w_aug = Tensor::cat(
+            &[
+                &self.p("conv.weight")?.reshape((c, UNITS * k))?,
+                &self.p("conv.bias")?.unsqueeze(1)?,
+            ],
+            1,
+        )?;
+        let bn = Tensor::stack(&[self.p("bn.weight")?, self.p("bn.bias")?], 1)?;
+        let op = FusedFeatures {
+            eps: BN_EPS,
+            stats: Default::default(),
+        };
+        let stats = op.stats.clone();
+        let out = x
+            .contiguous()?
+            .apply_op3(&w_aug.contiguous()?, &bn.contiguous()?, op)?;
+        let s = match stats.lock() {
+            Ok(s) => s.clone(),
+            Err(_) => candle_core::bail!("fused features: statistics lost"),
+        };
+        let count = s.count as f64;
+        let unbiased: Vec<f64> = s
+            .var
+            .iter()
+            .map(|v| v * count / (count - 1.0).max(1.0))
+            .collect();
+        for (name, stat) in [("bn.running_mean", &s.mean), ("bn.running_var", &unbiased)] {
+            let run = &self.vars[name];
+            let old = run.as_tensor().to_vec1::<f32>()?;
+            let next: Vec<f32> = old
+                .iter()
+                .zip(stat)
+                .map(|(&o, &v)| ((1.0 - BN_MOMENTUM) * o as f64 + BN_MOMENTUM * v) as f32)
+                .collect();
+            run.set(&Tensor::from_vec(next, c, &Device::Cpu)?)?;
+        }
+        Ok(out)
+    }
+
+    /// The feature block as plain Candle ops (inference, and the reference the fused
+    /// op is tested against).
+    fn features_ops(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
         let n = x.dim(0)?;
         let (c, k) = (self.cfg.conv_channels, self.cfg.kernel);
         let slave = x.narrow(1, 0, SLAVE_VALUES)?.reshape((n, UNITS, JOINTS))?;
@@ -297,7 +351,46 @@ impl CnnLstm {
         if d != INPUTS {
             candle_core::bail!("network input has {d} values per step, expected {INPUTS}");
         }
-        let mut h = self.features(&x.reshape((b * t, d))?, train)?;
+        let h = self.lstm_stack(&x.reshape((b * t, d))?, (b, t), train, lstm)?;
+        self.head(&h)?.reshape((b, t, TARGETS))
+    }
+
+    /// The training loss of one mini-batch, `mse(forward(x, true), y)`, with the head
+    /// and the loss fused into one op ([`crate::features::FusedHeadMse`]).
+    pub fn training_loss(&self, x: &Tensor, y: &Tensor) -> candle_core::Result<Tensor> {
+        let (b, t, d) = x.dims3()?;
+        if d != INPUTS || y.dims() != [b, t, TARGETS] {
+            candle_core::bail!(
+                "training batch: inputs {:?} and targets {:?}, expected [B, T, {INPUTS}] and [B, T, {TARGETS}]",
+                x.dims(),
+                y.dims()
+            );
+        }
+        let h = self.lstm_stack(&x.reshape((b * t, d))?, (b, t), true, LstmImpl::Fused)?;
+        let w_aug = Tensor::cat(
+            &[self.p("head.weight")?, &self.p("head.bias")?.unsqueeze(1)?],
+            1,
+        )?;
+        h.contiguous()?.apply_op3(
+            &w_aug.contiguous()?,
+            &y.reshape((b * t, TARGETS))?.contiguous()?,
+            FusedHeadMse::default(),
+        )
+    }
+
+    /// Features and LSTM layers: `[B·T, 10] → [B·T, H]`.
+    fn lstm_stack(
+        &self,
+        x: &Tensor,
+        (b, t): (usize, usize),
+        train: bool,
+        lstm: LstmImpl,
+    ) -> candle_core::Result<Tensor> {
+        // the stock path is stock throughout: Candle ops for the features too
+        let mut h = match lstm {
+            LstmImpl::Fused => self.features(x, train)?,
+            LstmImpl::CandleNn => self.features_ops(x, train)?,
+        };
         for l in 0..self.cfg.layers {
             let seq = match lstm {
                 LstmImpl::Fused => {
@@ -314,7 +407,7 @@ impl CnnLstm {
             };
             h = seq.reshape((b * t, self.cfg.hidden))?;
         }
-        self.head(&h)?.reshape((b, t, TARGETS))
+        Ok(h)
     }
 
     /// Layer `l` as `candle_nn::lstm` + `RNN::seq` over the same parameters.
@@ -384,6 +477,13 @@ impl CnnLstm {
 
     /// Mean squared error between predictions and targets (both normalised).
     pub fn mse(pred: &Tensor, target: &Tensor) -> candle_core::Result<Tensor> {
+        if pred.dims() != target.dims() {
+            candle_core::bail!(
+                "prediction {:?} and target {:?} differ in shape",
+                pred.dims(),
+                target.dims()
+            );
+        }
         (pred - target)?.sqr()?.mean_all()
     }
 }
@@ -391,9 +491,11 @@ impl CnnLstm {
 /// Which LSTM implementation a forward pass uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LstmImpl {
-    /// The fused sequence op of [`crate::lstm`] (the default).
+    /// The fused sequence op of [`crate::lstm`] (the default), and the fused feature
+    /// block in training.
     Fused,
-    /// Candle's stock `candle_nn::lstm` unrolled by `RNN::seq` (the reference).
+    /// Candle's stock `candle_nn::lstm` unrolled by `RNN::seq`, and the feature block as
+    /// plain Candle ops (the reference).
     CandleNn,
 }
 
@@ -572,6 +674,123 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_fused_feature_block_matches_candle_ops_in_values_gradients_and_running_statistics() {
+        for kernel in [1, 2, 3] {
+            let cfg = CnnLstmConfig {
+                conv_channels: 5,
+                kernel,
+                hidden: 4,
+                layers: 1,
+            };
+            let seeded = || {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+                let net = CnnLstm::init(cfg, &mut rng).expect("init");
+                // batch norm away from identity, so γ and β matter
+                for (name, v) in [
+                    ("bn.weight", [0.7f32, 1.3, -0.4, 1.0, 2.0]),
+                    ("bn.bias", [0.1, -0.2, 0.3, 0.0, -0.5]),
+                ] {
+                    net.vars[name]
+                        .set(&Tensor::new(&v, &Device::Cpu).expect("t"))
+                        .expect("set");
+                }
+                net
+            };
+            let (fused, ops) = (seeded(), seeded());
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(kernel as u64);
+            let n = 37;
+            let xv: Vec<f32> = (0..n * INPUTS).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let x = Tensor::from_vec(xv, (n, INPUTS), &Device::Cpu).expect("x");
+            let width = cfg.lstm_inputs();
+            let wv: Vec<f32> = (0..n * width).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let weights = Tensor::from_vec(wv, (n, width), &Device::Cpu).expect("w");
+            let a = fused.features(&x, true).expect("fused");
+            let b = ops.features_ops(&x, true).expect("ops");
+            let max_diff = |a: &Tensor, b: &Tensor| {
+                (a - b)
+                    .and_then(|d| d.abs()?.flatten_all()?.max(0)?.to_scalar::<f32>())
+                    .expect("diff")
+            };
+            assert!(max_diff(&a, &b) < 1e-5, "kernel {kernel}: outputs differ");
+            let ga = (&a * &weights)
+                .and_then(|l| l.sum_all()?.backward())
+                .expect("grad");
+            let gb = (&b * &weights)
+                .and_then(|l| l.sum_all()?.backward())
+                .expect("grad");
+            for name in ["conv.weight", "conv.bias", "bn.weight", "bn.bias"] {
+                let da = ga.get(fused.vars[name].as_tensor()).expect("fused grad");
+                let db = gb.get(ops.vars[name].as_tensor()).expect("ops grad");
+                assert!(
+                    max_diff(da, db) < 1e-4,
+                    "kernel {kernel}: ∂L/∂{name} differs"
+                );
+            }
+            for name in ["bn.running_mean", "bn.running_var"] {
+                assert!(
+                    max_diff(fused.vars[name].as_tensor(), ops.vars[name].as_tensor()) < 1e-6,
+                    "kernel {kernel}: {name} differs"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_fused_training_loss_is_the_mse_of_the_forward_pass_with_the_same_gradients() {
+        let cfg = CnnLstmConfig {
+            conv_channels: 4,
+            kernel: 3,
+            hidden: 6,
+            layers: 2,
+        };
+        let seeded = || {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+            CnnLstm::init(cfg, &mut rng).expect("init")
+        };
+        let (a, b) = (seeded(), seeded());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let (bs, t) = (5, 7);
+        let rand = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f32> {
+            (0..n).map(|_| rng.gen_range(0.0..1.0)).collect()
+        };
+        let x = Tensor::from_vec(
+            rand(bs * t * INPUTS, &mut rng),
+            (bs, t, INPUTS),
+            &Device::Cpu,
+        )
+        .expect("x");
+        let y = Tensor::from_vec(
+            rand(bs * t * TARGETS, &mut rng),
+            (bs, t, TARGETS),
+            &Device::Cpu,
+        )
+        .expect("y");
+        let la = a.training_loss(&x, &y).expect("fused loss");
+        let lb = CnnLstm::mse(&b.forward(&x, true).expect("forward"), &y).expect("mse");
+        let (va, vb) = (
+            la.to_scalar::<f32>().expect("a"),
+            lb.to_scalar::<f32>().expect("b"),
+        );
+        assert!((va - vb).abs() < 1e-6 * vb.abs().max(1.0), "{va} vs {vb}");
+        let (ga, gb) = (la.backward().expect("ga"), lb.backward().expect("gb"));
+        for (name, _, trainable) in cfg.tensor_specs() {
+            if !trainable {
+                continue;
+            }
+            let da = ga.get(a.vars[&name].as_tensor()).expect("grad a");
+            let db = gb.get(b.vars[&name].as_tensor()).expect("grad b");
+            let err = (da - db)
+                .and_then(|d| d.abs()?.flatten_all()?.max(0)?.to_scalar::<f32>())
+                .expect("diff");
+            assert!(err < 1e-5, "∂L/∂{name} differs by {err}");
+        }
+        assert!(
+            a.training_loss(&x, &x).is_err(),
+            "targets of the wrong shape"
+        );
     }
 
     #[test]

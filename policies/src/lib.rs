@@ -12,6 +12,7 @@ pub mod bench;
 mod cell;
 pub mod cnn_lstm;
 pub mod dataset;
+mod features;
 mod kernel;
 pub mod lstm;
 pub mod model;

@@ -638,7 +638,7 @@ pub fn train(
             } else {
                 x
             };
-            let loss = CnnLstm::mse(&net.forward(&x, true)?, &y)?;
+            let loss = net.training_loss(&x, &y)?;
             let grads = loss.backward()?;
             adam.update(&grads)?;
             let l = loss.to_scalar::<f32>()? as f64;

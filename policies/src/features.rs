@@ -88,7 +88,7 @@ fn conv_row(x: &[f32], w: &[f32], d: &Dims, y: &mut [f32]) {
 impl FusedFeatures {
     fn dims(x: &Layout, w: &Layout, bn: &Layout) -> candle_core::Result<Dims> {
         let (n, c, k) = match (x.shape().dims(), w.shape().dims()) {
-            (&[n, ROW], &[c, wk]) if wk >= UNITS + 1 && (wk - 1) % UNITS == 0 => {
+            (&[n, ROW], &[c, wk]) if wk > UNITS && (wk - 1) % UNITS == 0 => {
                 (n, c, (wk - 1) / UNITS)
             }
             (xd, wd) => candle_core::bail!(

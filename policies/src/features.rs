@@ -58,13 +58,7 @@ struct Dims {
 }
 
 fn slice<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
-    let CpuStorage::F32(v) = s else {
-        candle_core::bail!("fused features: {what} must be f32");
-    };
-    match l.contiguous_offsets() {
-        Some((a, b)) => Ok(&v[a..b]),
-        None => candle_core::bail!("fused features: {what} must be contiguous"),
-    }
+    crate::lstm::cpu_slice("fused features", s, l, what)
 }
 
 /// The convolution's output for one row: `y[c·L + p]`.

@@ -99,14 +99,24 @@ fn dims3(l: &Layout, what: &str) -> candle_core::Result<(usize, usize, usize)> {
     }
 }
 
-fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
+/// The f32 values of a contiguous CPU operand `what` of the custom op `op`.
+pub(crate) fn cpu_slice<'a>(
+    op: &str,
+    s: &'a CpuStorage,
+    l: &Layout,
+    what: &str,
+) -> candle_core::Result<&'a [f32]> {
     let CpuStorage::F32(v) = s else {
-        candle_core::bail!("fused LSTM: {what} must be f32");
+        candle_core::bail!("{op}: {what} must be f32");
     };
     match l.contiguous_offsets() {
         Some((a, b)) => Ok(&v[a..b]),
-        None => candle_core::bail!("fused LSTM: {what} must be contiguous"),
+        None => candle_core::bail!("{op}: {what} must be contiguous"),
     }
+}
+
+fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
+    cpu_slice("fused LSTM", s, l, what)
 }
 
 /// The layer's weights split out of the op's arguments.

@@ -223,16 +223,8 @@ impl CnnLstm {
     /// Convolution, batch norm, ReLU and the frequency: `[N, 10] → [N, lstm_inputs]`.
     /// In training mode batch norm uses the batch's statistics and updates its running
     /// ones; otherwise it uses the running ones.
-    fn features(&self, x: &Tensor, train: bool) -> candle_core::Result<Tensor> {
-        if train {
-            self.features_fused(x)
-        } else {
-            self.features_ops(x, false)
-        }
-    }
-
-    /// Training-mode features as one fused op ([`crate::features`]), updating the
-    /// running statistics from the batch's.
+    /// Training-mode features of `x` `[…, 10]` as one fused op ([`crate::features`]),
+    /// `[…, lstm_inputs]`, updating the running statistics from the batch's.
     fn features_fused(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let (c, k) = (self.cfg.conv_channels, self.cfg.kernel);
         let w_aug = Tensor::cat(
@@ -351,8 +343,9 @@ impl CnnLstm {
         if d != INPUTS {
             candle_core::bail!("network input has {d} values per step, expected {INPUTS}");
         }
-        let h = self.lstm_stack(&x.reshape((b * t, d))?, (b, t), train, lstm)?;
-        self.head(&h)?.reshape((b, t, TARGETS))
+        let h = self.lstm_stack(x, (b, t), train, lstm)?;
+        self.head(&h.reshape((b * t, self.cfg.hidden))?)?
+            .reshape((b, t, TARGETS))
     }
 
     /// The training loss of one mini-batch, `mse(forward(x, true), y)`, with the head
@@ -366,14 +359,14 @@ impl CnnLstm {
                 y.dims()
             );
         }
-        let h = self.lstm_stack(&x.reshape((b * t, d))?, (b, t), true, LstmImpl::Fused)?;
+        let h = self.lstm_stack(x, (b, t), true, LstmImpl::Fused)?;
         let w_aug = Tensor::cat(
             &[self.p("head.weight")?, &self.p("head.bias")?.unsqueeze(1)?],
             1,
         )?;
         h.contiguous()?.apply_op3(
             &w_aug.contiguous()?,
-            &y.reshape((b * t, TARGETS))?.contiguous()?,
+            &y.contiguous()?,
             FusedHeadMse::default(),
         )
     }
@@ -386,26 +379,29 @@ impl CnnLstm {
         train: bool,
         lstm: LstmImpl,
     ) -> candle_core::Result<Tensor> {
-        // the stock path is stock throughout: Candle ops for the features too
-        let mut h = match lstm {
-            LstmImpl::Fused => self.features(x, train)?,
-            LstmImpl::CandleNn => self.features_ops(x, train)?,
+        // The fused training path keeps `[B, T, ·]` shapes end to end: a reshape is a
+        // node whose gradient Candle allocates and adds, a pass over the whole batch.
+        // The stock path is stock throughout: Candle ops for the features too.
+        let mut h = match (lstm, train) {
+            (LstmImpl::Fused, true) => self.features_fused(x)?,
+            _ => self
+                .features_ops(&x.reshape((b * t, INPUTS))?, train)?
+                .reshape((b, t, ()))?,
         };
         for l in 0..self.cfg.layers {
-            let seq = match lstm {
+            h = match lstm {
                 LstmImpl::Fused => {
                     let p = |n: &str| self.p(&format!("lstm.{l}.{n}"));
                     lstm_layer(
-                        &h.reshape((b, t, ()))?,
+                        &h,
                         p("weight_ih")?,
                         p("weight_hh")?,
                         p("bias_ih")?,
                         p("bias_hh")?,
                     )?
                 }
-                LstmImpl::CandleNn => self.candle_nn_layer(l, &h.reshape((b, t, ()))?)?,
+                LstmImpl::CandleNn => self.candle_nn_layer(l, &h)?,
             };
-            h = seq.reshape((b * t, self.cfg.hidden))?;
         }
         Ok(h)
     }
@@ -460,7 +456,7 @@ impl CnnLstm {
         x: &[f32; INPUTS],
     ) -> candle_core::Result<[f32; TARGETS]> {
         let xt = Tensor::from_slice(x, (1, INPUTS), &Device::Cpu)?;
-        let mut h = self.features(&xt, false)?;
+        let mut h = self.features_ops(&xt, false)?;
         for l in 0..self.cfg.layers {
             let xproj = self
                 .input_projection(l, &h)?
@@ -678,7 +674,8 @@ mod tests {
 
     #[test]
     fn the_fused_feature_block_matches_candle_ops_in_values_gradients_and_running_statistics() {
-        for kernel in [1, 2, 3] {
+        // 37 rows: one chunk of the op; 5000: three, summed in order
+        for (kernel, n) in [(1, 37), (2, 37), (3, 37), (3, 5000)] {
             let cfg = CnnLstmConfig {
                 conv_channels: 5,
                 kernel,
@@ -701,13 +698,12 @@ mod tests {
             };
             let (fused, ops) = (seeded(), seeded());
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(kernel as u64);
-            let n = 37;
             let xv: Vec<f32> = (0..n * INPUTS).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let x = Tensor::from_vec(xv, (n, INPUTS), &Device::Cpu).expect("x");
             let width = cfg.lstm_inputs();
             let wv: Vec<f32> = (0..n * width).map(|_| rng.gen_range(-1.0..1.0)).collect();
             let weights = Tensor::from_vec(wv, (n, width), &Device::Cpu).expect("w");
-            let a = fused.features(&x, true).expect("fused");
+            let a = fused.features_fused(&x).expect("fused");
             let b = ops.features_ops(&x, true).expect("ops");
             let max_diff = |a: &Tensor, b: &Tensor| {
                 (a - b)

@@ -51,6 +51,8 @@ pub struct FusedFeatures {
 }
 
 struct Dims {
+    /// Leading dimensions of `x` (`[N]` or `[B, T]`), kept in the output's shape.
+    lead: Vec<usize>,
     n: usize,
     c: usize,
     k: usize,
@@ -59,6 +61,36 @@ struct Dims {
 
 fn slice<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
     crate::lstm::cpu_slice("fused features", s, l, what)
+}
+
+/// Rows per work unit of the feature op: fixed, so that the sums, taken per chunk and
+/// then in chunk order, do not depend on the number of threads.
+const CHUNK_ROWS: usize = 2048;
+
+/// Runs `f(k, rows)` for every fixed chunk `k` of `n` rows on scoped threads; the
+/// results in chunk order.
+fn per_chunk<T: Send>(n: usize, f: impl Fn(usize, std::ops::Range<usize>) -> T + Sync) -> Vec<T> {
+    let chunks = n.div_ceil(CHUNK_ROWS);
+    let slots: Vec<Mutex<Option<T>>> = (0..chunks).map(|_| Mutex::new(None)).collect();
+    crate::lstm::par_chunks(chunks, |k| {
+        let r = f(k, k * CHUNK_ROWS..((k + 1) * CHUNK_ROWS).min(n));
+        if let Ok(mut slot) = slots[k].lock() {
+            *slot = Some(r);
+        }
+    });
+    slots
+        .into_iter()
+        .filter_map(|m| m.into_inner().ok().flatten())
+        .collect()
+}
+
+/// Sums per-chunk vectors in chunk order.
+fn sum_in_order(parts: &[Vec<f64>], len: usize) -> Vec<f64> {
+    let mut total = vec![0.0; len];
+    for p in parts {
+        total.iter_mut().zip(p).for_each(|(t, v)| *t += v);
+    }
+    total
 }
 
 /// The convolution's output for one row: `y[c·L + p]`.
@@ -81,14 +113,15 @@ fn conv_row(x: &[f32], w: &[f32], d: &Dims, y: &mut [f32]) {
 
 impl FusedFeatures {
     fn dims(x: &Layout, w: &Layout, bn: &Layout) -> candle_core::Result<Dims> {
-        let (n, c, k) = match (x.shape().dims(), w.shape().dims()) {
-            (&[n, ROW], &[c, wk]) if wk > UNITS && (wk - 1) % UNITS == 0 => {
-                (n, c, (wk - 1) / UNITS)
+        let (lead, c, k) = match (x.shape().dims(), w.shape().dims()) {
+            ([lead @ .., ROW], &[c, wk]) if wk > UNITS && (wk - 1) % UNITS == 0 => {
+                (lead.to_vec(), c, (wk - 1) / UNITS)
             }
             (xd, wd) => candle_core::bail!(
-                "fused features: x must be [N, {ROW}] and [W | b] [C, 3k + 1], got {xd:?} and {wd:?}"
+                "fused features: x must be […, {ROW}] and [W | b] [C, 3k + 1], got {xd:?} and {wd:?}"
             ),
         };
+        let n = lead.iter().product();
         if k == 0 || k > JOINTS || bn.shape().dims() != [c, 2] {
             candle_core::bail!(
                 "fused features: kernel {k} and [γ | β] {:?} do not fit {c} channels",
@@ -96,6 +129,7 @@ impl FusedFeatures {
             );
         }
         Ok(Dims {
+            lead,
             n,
             c,
             k,
@@ -127,20 +161,30 @@ impl CustomOp3 for FusedFeatures {
         let (cl, width) = (d.c * d.l, d.c * d.l + 1);
         let mut out = vec![0.0f32; d.n * width];
         // pass 1: the convolution into the output rows, and per-channel sums
-        let (mut sum, mut sq) = (vec![0.0f64; d.c], vec![0.0f64; d.c]);
-        for (row, xr) in out.chunks_mut(width).zip(x.chunks(ROW)) {
-            conv_row(xr, w, &d, &mut row[..cl]);
-            for c in 0..d.c {
-                for &v in &row[c * d.l..(c + 1) * d.l] {
-                    sum[c] += v as f64;
-                    sq[c] += (v as f64) * (v as f64);
+        let outs: Vec<Mutex<&mut [f32]>> =
+            out.chunks_mut(CHUNK_ROWS * width).map(Mutex::new).collect();
+        let parts = per_chunk(d.n, |k, rows| {
+            let mut acc = vec![0.0f64; 2 * d.c];
+            let Ok(mut chunk) = outs[k].lock() else {
+                return acc;
+            };
+            let xk = &x[rows.start * ROW..rows.end * ROW];
+            for (row, xr) in chunk.chunks_mut(width).zip(xk.chunks(ROW)) {
+                conv_row(xr, w, &d, &mut row[..cl]);
+                for c in 0..d.c {
+                    for &v in &row[c * d.l..(c + 1) * d.l] {
+                        acc[c] += v as f64;
+                        acc[d.c + c] += (v as f64) * (v as f64);
+                    }
                 }
+                row[cl] = xr[ROW - 1];
             }
-            row[cl] = xr[ROW - 1];
-        }
+            acc
+        });
+        let total = sum_in_order(&parts, 2 * d.c);
         let m = (d.n * d.l).max(1) as f64;
-        let mean: Vec<f64> = sum.iter().map(|s| s / m).collect();
-        let var: Vec<f64> = sq
+        let mean: Vec<f64> = total[..d.c].iter().map(|s| s / m).collect();
+        let var: Vec<f64> = total[d.c..]
             .iter()
             .zip(&mean)
             .map(|(q, mu)| (q / m - mu * mu).max(0.0))
@@ -152,13 +196,18 @@ impl CustomOp3 for FusedFeatures {
                 (g as f32, (bn[2 * c + 1] as f64 - g * mean[c]) as f32)
             })
             .unzip();
-        for row in out.chunks_mut(width) {
-            for c in 0..d.c {
-                for v in &mut row[c * d.l..(c + 1) * d.l] {
-                    *v = (*v * scale[c] + shift[c]).max(0.0);
+        per_chunk(d.n, |k, _| {
+            if let Ok(mut chunk) = outs[k].lock() {
+                for row in chunk.chunks_mut(width) {
+                    for c in 0..d.c {
+                        for v in &mut row[c * d.l..(c + 1) * d.l] {
+                            *v = (*v * scale[c] + shift[c]).max(0.0);
+                        }
+                    }
                 }
             }
-        }
+        });
+        drop(outs);
         if let Ok(mut s) = self.stats.lock() {
             *s = BatchStats {
                 mean,
@@ -166,7 +215,9 @@ impl CustomOp3 for FusedFeatures {
                 count: d.n * d.l,
             };
         }
-        Ok((CpuStorage::F32(out), Shape::from((d.n, width))))
+        let mut shape = d.lead.clone();
+        shape.push(width);
+        Ok((CpuStorage::F32(out), Shape::from(shape)))
     }
 
     fn bwd(
@@ -179,85 +230,123 @@ impl CustomOp3 for FusedFeatures {
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         let grad_res = grad_res.contiguous()?;
         let d = Self::dims(x.layout(), w.layout(), bn.layout())?;
-        let (xs, ws, bns, g) = (
-            x.flatten_all()?.to_vec1::<f32>()?,
-            w.flatten_all()?.to_vec1::<f32>()?,
-            bn.flatten_all()?.to_vec1::<f32>()?,
-            grad_res.flatten_all()?.to_vec1::<f32>()?,
-        );
-        let stats = self.stats.lock().map(|s| s.clone()).unwrap_or_default();
-        if stats.mean.len() != d.c {
-            candle_core::bail!("fused features: backward without a forward pass");
-        }
-        let (cl, width) = (d.c * d.l, d.c * d.l + 1);
-        let inv_std: Vec<f64> = stats
-            .var
-            .iter()
-            .map(|v| 1.0 / (v + self.eps).sqrt())
-            .collect();
-        // pass 1: recompute ŷ and z, mask the gradient, reduce Σ dz and Σ dz·ŷ
-        let mut y = vec![0.0f32; cl];
-        let mut dz = vec![0.0f32; d.n * cl];
-        let (mut sum_dz, mut sum_dz_yh) = (vec![0.0f64; d.c], vec![0.0f64; d.c]);
-        for ((xr, gr), dzr) in xs.chunks(ROW).zip(g.chunks(width)).zip(dz.chunks_mut(cl)) {
-            conv_row(xr, &ws, &d, &mut y);
-            for c in 0..d.c {
-                let (mu, is, gam, bet) = (
-                    stats.mean[c],
-                    inv_std[c],
-                    bns[2 * c] as f64,
-                    bns[2 * c + 1] as f64,
-                );
-                for p in 0..d.l {
-                    let i = c * d.l + p;
-                    let yh = (y[i] as f64 - mu) * is;
-                    let dzi = if gam * yh + bet > 0.0 {
-                        gr[i] as f64
-                    } else {
-                        0.0
-                    };
-                    dzr[i] = dzi as f32;
-                    sum_dz[c] += dzi;
-                    sum_dz_yh[c] += dzi * yh;
+        let operands = [
+            (x, "x"),
+            (w, "[W | b]"),
+            (bn, "[γ | β]"),
+            (&grad_res, "∂L/∂out"),
+        ];
+        let (dw, dbn) =
+            crate::lstm::with_cpu_slices("fused features", operands, |[xs, ws, bns, g]| {
+                let stats = self.stats.lock().map(|s| s.clone()).unwrap_or_default();
+                if stats.mean.len() != d.c {
+                    candle_core::bail!("fused features: backward without a forward pass");
                 }
-            }
-        }
-        let m = stats.count.max(1) as f64;
-        // pass 2: dy, then ∂W and ∂b
-        let stride = UNITS * d.k + 1;
-        let mut dw = vec![0.0f64; d.c * stride];
-        for (xr, dzr) in xs.chunks(ROW).zip(dz.chunks(cl)) {
-            conv_row(xr, &ws, &d, &mut y);
-            for c in 0..d.c {
-                let (mu, is, gam) = (stats.mean[c], inv_std[c], bns[2 * c] as f64);
-                let (a, b) = (sum_dz[c] / m, sum_dz_yh[c] / m);
-                let dwc = &mut dw[c * stride..(c + 1) * stride];
-                for p in 0..d.l {
-                    let i = c * d.l + p;
-                    let yh = (y[i] as f64 - mu) * is;
-                    let dy = gam * is * (dzr[i] as f64 - a - yh * b);
-                    for u in 0..UNITS {
-                        for kk in 0..d.k {
-                            dwc[u * d.k + kk] += dy * xr[u * JOINTS + p + kk] as f64;
+                let (cl, width) = (d.c * d.l, d.c * d.l + 1);
+                let inv_std: Vec<f64> = stats
+                    .var
+                    .iter()
+                    .map(|v| 1.0 / (v + self.eps).sqrt())
+                    .collect();
+                // pass 1: recompute ŷ and z, mask the gradient, reduce Σ dz and Σ dz·ŷ
+                let mut dz = vec![0.0f32; d.n * cl];
+                let dzs: Vec<Mutex<&mut [f32]>> =
+                    dz.chunks_mut(CHUNK_ROWS * cl).map(Mutex::new).collect();
+                let parts = per_chunk(d.n, |k, rows| {
+                    let mut acc = vec![0.0f64; 2 * d.c];
+                    let Ok(mut dzk) = dzs[k].lock() else {
+                        return acc;
+                    };
+                    let mut y = vec![0.0f32; cl];
+                    let (xk, gk) = (
+                        &xs[rows.start * ROW..rows.end * ROW],
+                        &g[rows.start * width..rows.end * width],
+                    );
+                    for ((xr, gr), dzr) in
+                        xk.chunks(ROW).zip(gk.chunks(width)).zip(dzk.chunks_mut(cl))
+                    {
+                        conv_row(xr, ws, &d, &mut y);
+                        for c in 0..d.c {
+                            let (mu, is) = (stats.mean[c], inv_std[c]);
+                            let (gam, bet) = (bns[2 * c] as f64, bns[2 * c + 1] as f64);
+                            for p in 0..d.l {
+                                let i = c * d.l + p;
+                                let yh = (y[i] as f64 - mu) * is;
+                                let dzi = if gam * yh + bet > 0.0 {
+                                    gr[i] as f64
+                                } else {
+                                    0.0
+                                };
+                                dzr[i] = dzi as f32;
+                                acc[c] += dzi;
+                                acc[d.c + c] += dzi * yh;
+                            }
                         }
                     }
-                    dwc[UNITS * d.k] += dy;
-                }
-            }
-        }
-        let dbn: Vec<f32> = (0..d.c)
-            .flat_map(|c| [sum_dz_yh[c] as f32, sum_dz[c] as f32])
-            .collect();
+                    acc
+                });
+                drop(dzs);
+                let total = sum_in_order(&parts, 2 * d.c);
+                let (sum_dz, sum_dz_yh) = total.split_at(d.c);
+                let m = stats.count.max(1) as f64;
+                // pass 2: dy, then ∂W and ∂b
+                let stride = UNITS * d.k + 1;
+                let parts = per_chunk(d.n, |_, rows| {
+                    let mut dw = vec![0.0f64; d.c * stride];
+                    let mut y = vec![0.0f32; cl];
+                    let (xk, dzk) = (
+                        &xs[rows.start * ROW..rows.end * ROW],
+                        &dz[rows.start * cl..rows.end * cl],
+                    );
+                    for (xr, dzr) in xk.chunks(ROW).zip(dzk.chunks(cl)) {
+                        conv_row(xr, ws, &d, &mut y);
+                        for c in 0..d.c {
+                            let (mu, is, gam) = (stats.mean[c], inv_std[c], bns[2 * c] as f64);
+                            let (a, b) = (sum_dz[c] / m, sum_dz_yh[c] / m);
+                            let dwc = &mut dw[c * stride..(c + 1) * stride];
+                            for p in 0..d.l {
+                                let i = c * d.l + p;
+                                let yh = (y[i] as f64 - mu) * is;
+                                let dy = gam * is * (dzr[i] as f64 - a - yh * b);
+                                for u in 0..UNITS {
+                                    for kk in 0..d.k {
+                                        dwc[u * d.k + kk] += dy * xr[u * JOINTS + p + kk] as f64;
+                                    }
+                                }
+                                dwc[UNITS * d.k] += dy;
+                            }
+                        }
+                    }
+                    dw
+                });
+                let dw = sum_in_order(&parts, d.c * stride);
+                let dbn: Vec<f32> = (0..d.c)
+                    .flat_map(|c| [sum_dz_yh[c] as f32, sum_dz[c] as f32])
+                    .collect();
+                Ok((dw, dbn))
+            })?;
         let dev = x.device();
         Ok((
             None,
             Some(Tensor::from_vec(
                 dw.into_iter().map(|v| v as f32).collect::<Vec<_>>(),
-                (d.c, stride),
+                (d.c, UNITS * d.k + 1),
                 dev,
             )?),
             Some(Tensor::from_vec(dbn, (d.c, 2), dev)?),
         ))
+    }
+}
+
+/// `(rows, H, O)` of the head's operands `h […, H]`, `[W | b] [O, H + 1]`, `y […, O]`.
+fn head_dims(h: &Layout, w: &Layout, y: &Layout) -> candle_core::Result<(usize, usize, usize)> {
+    match (h.shape().dims(), w.shape().dims(), y.shape().dims()) {
+        ([hl @ .., hd], &[o, w1], [yl @ .., o2]) if w1 == hd + 1 && hl == yl && *o2 == o => {
+            Ok((hl.iter().product(), *hd, o))
+        }
+        (a, b, c) => candle_core::bail!(
+            "fused head: h […, H], [W | b] [O, H + 1] and y […, O] do not fit: {a:?}, {b:?}, {c:?}"
+        ),
     }
 }
 
@@ -284,12 +373,7 @@ impl CustomOp3 for FusedHeadMse {
         s3: &CpuStorage,
         l3: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let (n, hd, o) = match (l1.shape().dims(), l2.shape().dims(), l3.shape().dims()) {
-            (&[n, hd], &[o, w1], &[n2, o2]) if w1 == hd + 1 && n2 == n && o2 == o => (n, hd, o),
-            (a, b, c) => candle_core::bail!(
-                "fused head: h [N, H], [W | b] [O, H + 1] and y [N, O] do not fit: {a:?}, {b:?}, {c:?}"
-            ),
-        };
+        let (n, hd, o) = head_dims(l1, l2, l3)?;
         let (h, w, y) = (
             slice(s1, l1, "h")?,
             slice(s2, l2, "[W | b]")?,
@@ -319,12 +403,11 @@ impl CustomOp3 for FusedHeadMse {
         &self,
         h: &Tensor,
         w: &Tensor,
-        _y: &Tensor,
+        y: &Tensor,
         _res: &Tensor,
         grad_res: &Tensor,
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
-        let (n, hd) = h.dims2()?;
-        let o = w.dim(0)?;
+        let (n, hd, o) = head_dims(h.layout(), w.layout(), y.layout())?;
         let g = grad_res.to_scalar::<f32>()? as f64;
         let r = self.residual.lock().map(|r| r.clone()).unwrap_or_default();
         if r.len() != n * o {
@@ -352,7 +435,7 @@ impl CustomOp3 for FusedHeadMse {
         }
         let dev = h.device();
         Ok((
-            Some(Tensor::from_vec(dh, (n, hd), dev)?),
+            Some(Tensor::from_vec(dh, h.shape(), dev)?),
             Some(Tensor::from_vec(dw_aug, (o, hd + 1), dev)?),
             None,
         ))

@@ -115,6 +115,27 @@ pub(crate) fn cpu_slice<'a>(
     }
 }
 
+/// Runs `f` on the f32 values of contiguous CPU tensors, without copying them (`op`
+/// and the names in `ts` make the error messages).
+pub(crate) fn with_cpu_slices<const N: usize, R>(
+    op: &str,
+    ts: [(&Tensor, &str); N],
+    f: impl FnOnce([&[f32]; N]) -> candle_core::Result<R>,
+) -> candle_core::Result<R> {
+    let guards = ts.map(|(t, _)| t.storage_and_layout());
+    let mut slices = Vec::with_capacity(N);
+    for ((s, l), (_, what)) in guards.iter().zip(ts) {
+        match &**s {
+            candle_core::Storage::Cpu(cs) => slices.push(cpu_slice(op, cs, l, what)?),
+            _ => candle_core::bail!("{op}: {what} must be on the CPU"),
+        }
+    }
+    match <[&[f32]; N]>::try_from(slices) {
+        Ok(a) => f(a),
+        Err(_) => candle_core::bail!("{op}: operand count"),
+    }
+}
+
 fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> candle_core::Result<&'a [f32]> {
     cpu_slice("fused LSTM", s, l, what)
 }
@@ -282,7 +303,7 @@ fn backward_chunk(
 }
 
 /// Runs `f(k)` for every chunk index `k` on scoped threads (work stealing by counter).
-fn par_chunks<F>(n_chunks: usize, f: F)
+pub(crate) fn par_chunks<F>(n_chunks: usize, f: F)
 where
     F: Fn(usize) + Sync,
 {
@@ -387,21 +408,34 @@ impl CustomOp3 for FusedLstm {
         let inputs = x.dim(2)?;
         let g4 = 4 * hd;
         let grad_res = grad_res.contiguous()?;
-        let guards = [x, w_aug, w_hh, res, &grad_res].map(|t| t.storage_and_layout());
-        let [xs, w_aug_s, w_hh_s, h_seq, grad_h] = {
-            let mut it = guards
-                .iter()
-                .zip(["x", "[W_ih | b]", "W_hh", "h", "∂L/∂h"])
-                .map(|((s, l), what)| match &**s {
-                    candle_core::Storage::Cpu(cs) => contiguous(cs, l, what),
-                    _ => candle_core::bail!("fused LSTM: {what} must be on the CPU"),
-                });
-            let mut next = || {
-                it.next()
-                    .unwrap_or_else(|| candle_core::bail!("fused LSTM: operand count"))
-            };
-            [next()?, next()?, next()?, next()?, next()?]
-        };
+        let operands = [
+            (x, "x"),
+            (w_aug, "[W_ih | b]"),
+            (w_hh, "W_hh"),
+            (res, "h"),
+            (&grad_res, "∂L/∂h"),
+        ];
+        let (dx, dw_aug, dw_hh) = with_cpu_slices("fused LSTM", operands, |ops| {
+            self.backward_cpu(ops, (b, t_len, inputs, hd))
+        })?;
+        let dev = x.device();
+        Ok((
+            Some(Tensor::from_vec(dx, (b, t_len, inputs), dev)?),
+            Some(Tensor::from_vec(dw_aug, (g4, inputs + 1), dev)?),
+            Some(Tensor::from_vec(dw_hh, (g4, hd), dev)?),
+        ))
+    }
+}
+
+impl FusedLstm {
+    /// The backward pass on the operands' values: `∂L/∂x`, `∂L/∂[W_ih | b]`, `∂L/∂W_hh`.
+    #[allow(clippy::type_complexity)]
+    fn backward_cpu(
+        &self,
+        [xs, w_aug_s, w_hh_s, h_seq, grad_h]: [&[f32]; 5],
+        (b, t_len, inputs, hd): (usize, usize, usize, usize),
+    ) -> candle_core::Result<(Vec<f32>, Vec<f32>, Vec<f32>)> {
+        let g4 = 4 * hd;
         let w = Weights::new(w_aug_s, w_hh_s, inputs, hd);
         let cached = self.cache.lock().ok().and_then(|mut c| c.take());
         let mut cache = match cached {
@@ -448,12 +482,7 @@ impl CustomOp3 for FusedLstm {
                 dw_hh.iter_mut().zip(p.w_hh).for_each(|(a, v)| *a += v);
             }
         }
-        let dev = x.device();
-        Ok((
-            Some(Tensor::from_vec(dx, (b, t_len, inputs), dev)?),
-            Some(Tensor::from_vec(dw_aug, (g4, inputs + 1), dev)?),
-            Some(Tensor::from_vec(dw_hh, (g4, hd), dev)?),
-        ))
+        Ok((dx, dw_aug, dw_hh))
     }
 }
 

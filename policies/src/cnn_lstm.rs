@@ -720,9 +720,15 @@ mod tests {
             for name in ["conv.weight", "conv.bias", "bn.weight", "bn.bias"] {
                 let da = ga.get(fused.vars[name].as_tensor()).expect("fused grad");
                 let db = gb.get(ops.vars[name].as_tensor()).expect("ops grad");
+                // Candle sums the rows in f32, the op in f64: compare relative to the size
+                let scale = db
+                    .abs()
+                    .and_then(|t| t.flatten_all()?.max(0)?.to_scalar::<f32>())
+                    .expect("scale");
+                let err = max_diff(da, db);
                 assert!(
-                    max_diff(da, db) < 1e-4,
-                    "kernel {kernel}: ∂L/∂{name} differs"
+                    err < 1e-5 * scale.max(1.0) * (n as f32).sqrt(),
+                    "kernel {kernel}, {n} rows: ∂L/∂{name} differs by {err} (scale {scale})"
                 );
             }
             for name in ["bn.running_mean", "bn.running_var"] {

@@ -198,3 +198,32 @@ fn bad_task_input_gets_one_clear_line() {
         "`erase` scenario",
     );
 }
+
+#[test]
+fn a_trace_holds_every_millisecond_of_the_trial_and_a_bad_path_fails_first() {
+    let dir = temp_dir("trace");
+    let path = dir.join("trial.csv");
+    let p = path.to_str().expect("utf8");
+    let r = run(&["erase", "--duration-s", "2", "--trace", p]);
+    assert!(r["success"].is_boolean(), "{r}");
+    let text = std::fs::read_to_string(&path).expect("trace written");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header.len(), 1 + 2 * 9 + 3, "{header:?}");
+    assert_eq!(header[1], "slave_theta1_rad");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 2000, "one row per 1 ms tick");
+    assert!(rows
+        .iter()
+        .all(|r| r.len() == header.len() && r.iter().all(|v| v.is_finite())));
+    // the slave moved and its command was logged beside it
+    let theta1 = |k: usize| rows.iter().map(move |r| r[k]);
+    let swing = theta1(1).fold(f64::MIN, f64::max) - theta1(1).fold(f64::MAX, f64::min);
+    assert!(swing > 0.05, "θs1 swung {swing} rad");
+    assert_clean_error(
+        &simbench(&["erase", "--trace", "/nonexistent-dir/trial.csv"]),
+        "does not exist",
+    );
+}

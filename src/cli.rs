@@ -532,9 +532,9 @@ fn run_select(a: SelectArgs) -> anyhow::Result<()> {
     let mut text = select::table(&ranked);
     if let Some(best) = ranked.first() {
         text += &format!(
-            "best: {} ({}/{} on {}); ranking in {}\n",
+            "best: {} ({}/{} successes at the commanded speed on {}); ranking in {}\n",
             best.model.display(),
-            best.successes,
+            best.on_beat,
             best.trials,
             path.display(),
             a.out.join("select.csv").display()

@@ -6,9 +6,13 @@
 //! epoch-550 model erased at 4.7 cm where its final model, with a lower loss, did
 //! not). Every snapshot runs the trials of a *validation* grid
 //! (`scenarios/select-erase.toml`: heights, frequencies and seeds disjoint from the
-//! evaluation grid `sweep-erase.toml`, so choosing on it does not tune to the test);
-//! the best is the one with the most successes, then the highest mean erased fraction,
-//! then the lower validation loss.
+//! evaluation grid `sweep-erase.toml`, so choosing on it does not tune to the test).
+//! A trial counts when it succeeds *at the commanded speed*: erased and within
+//! [`ON_BEAT_TOLERANCE`] of the frequency command — a model that erases at a pace of its
+//! own is not the variable-speed policy the method is for (an early snapshot can erase
+//! 14 of 14 validation trials at 1.1–1.7 Hz whatever it is told). The best has the most
+//! such trials, then the most successes, then the highest mean erased fraction, then
+//! the lower validation loss.
 
 use std::path::{Path, PathBuf};
 
@@ -17,6 +21,10 @@ use serde::Serialize;
 use sim::DeviceParams;
 
 use crate::sweep::{self, SweepGrid, TrialRow};
+
+/// A trial runs at the commanded speed when its measured frequency is within this
+/// fraction of the command (the criterion for the demonstrations' range).
+pub const ON_BEAT_TOLERANCE: f64 = 0.10;
 
 /// One candidate's closed-loop record on the validation grid.
 #[derive(Debug, Clone, Serialize)]
@@ -29,6 +37,8 @@ pub struct Candidate {
     pub train_loss: f64,
     /// Its validation loss, if the run held data out.
     pub val_loss: Option<f64>,
+    /// Successful trials at the commanded speed (within [`ON_BEAT_TOLERANCE`]).
+    pub on_beat: usize,
     /// Successful trials.
     pub successes: usize,
     /// Trials run.
@@ -99,6 +109,12 @@ pub fn run(
             epoch: cfg.training.epochs,
             train_loss: cfg.training.final_train_loss,
             val_loss: cfg.training.final_val_loss,
+            on_beat: mine
+                .iter()
+                .filter(|r| {
+                    r.success && (r.peak_freq_hz / r.freq_cmd_hz - 1.0).abs() <= ON_BEAT_TOLERANCE
+                })
+                .count(),
             successes: mine.iter().filter(|r| r.success).count(),
             trials: n,
             mean_erased_fraction: mine.iter().map(|r| r.erased_fraction).sum::<f64>()
@@ -106,8 +122,9 @@ pub fn run(
         });
     }
     ranked.sort_by(|a, b| {
-        b.successes
-            .cmp(&a.successes)
+        b.on_beat
+            .cmp(&a.on_beat)
+            .then(b.successes.cmp(&a.successes))
             .then(b.mean_erased_fraction.total_cmp(&a.mean_erased_fraction))
             .then(
                 a.val_loss
@@ -121,16 +138,17 @@ pub fn run(
 
 fn write_csv(path: &Path, ranked: &[Candidate]) -> anyhow::Result<()> {
     let mut text = String::from(
-        "rank,model,epoch,train_loss,val_loss,successes,trials,mean_erased_fraction\n",
+        "rank,model,epoch,train_loss,val_loss,on_beat,successes,trials,mean_erased_fraction\n",
     );
     for (i, c) in ranked.iter().enumerate() {
         text += &format!(
-            "{},{},{},{:.6e},{},{},{},{:.4}\n",
+            "{},{},{},{:.6e},{},{},{},{},{:.4}\n",
             i + 1,
             c.model.display(),
             c.epoch,
             c.train_loss,
             c.val_loss.map(|v| format!("{v:.6e}")).unwrap_or_default(),
+            c.on_beat,
             c.successes,
             c.trials,
             c.mean_erased_fraction
@@ -142,16 +160,18 @@ fn write_csv(path: &Path, ranked: &[Candidate]) -> anyhow::Result<()> {
 /// The ranking as a table, best first.
 pub fn table(ranked: &[Candidate]) -> String {
     let mut s = format!(
-        "{:>4} {:>6} {:>11} {:>11} {:>9} {:>8}  model\n",
-        "rank", "epoch", "train loss", "val loss", "success", "erased"
+        "{:>4} {:>6} {:>11} {:>11} {:>9} {:>9} {:>8}  model\n",
+        "rank", "epoch", "train loss", "val loss", "on beat", "success", "erased"
     );
     for (i, c) in ranked.iter().enumerate() {
         s += &format!(
-            "{:>4} {:>6} {:>11.3e} {:>11} {:>4}/{:<4} {:>8.3}  {}\n",
+            "{:>4} {:>6} {:>11.3e} {:>11} {:>4}/{:<4} {:>4}/{:<4} {:>8.3}  {}\n",
             i + 1,
             c.epoch,
             c.train_loss,
             c.val_loss.map(|v| format!("{v:.3e}")).unwrap_or("-".into()),
+            c.on_beat,
+            c.trials,
             c.successes,
             c.trials,
             c.mean_erased_fraction,

@@ -87,6 +87,17 @@ fn demo_range(grid: &SweepGrid) -> (f64, f64) {
     (0.61, 1.83)
 }
 
+/// How far a demonstration's label (the FFT peak of its θ_s1) may lie from its
+/// metronome command: `tests/collect.rs` asserts labels within 3 % of the commands.
+const LABEL_TOLERANCE: f64 = 0.03;
+
+/// Whether a command lies in the demonstrations' range, given as the range of their
+/// labels: the 0.61 Hz command of the slowest demonstration is in it although that
+/// demonstration's label is 0.6107 Hz.
+fn in_demo_range(freq_cmd_hz: f64, (lo, hi): (f64, f64)) -> bool {
+    freq_cmd_hz >= lo / (1.0 + LABEL_TOLERANCE) && freq_cmd_hz <= hi * (1.0 + LABEL_TOLERANCE)
+}
+
 /// Summarises `rows` of `grid`.
 pub fn summarize(grid: &SweepGrid, rows: &[TrialRow]) -> Summary {
     let range = demo_range(grid);
@@ -150,7 +161,7 @@ pub fn summarize(grid: &SweepGrid, rows: &[TrialRow]) -> Summary {
             .collect();
         let max_err = frequency
             .iter()
-            .filter(|p| p.freq_cmd_hz >= range.0 - 1e-9 && p.freq_cmd_hz <= range.1 + 1e-9)
+            .filter(|p| in_demo_range(p.freq_cmd_hz, range))
             .map(|p| p.rel_error)
             .fold(f64::NAN, f64::max);
         methods.insert(
@@ -468,4 +479,20 @@ fn traces(
         }
     }
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_demonstrated_commands_are_in_the_range_of_their_labels() {
+        let labels = (0.6107, 1.8356);
+        for f in [0.61, 0.85, 1.22, 1.83] {
+            assert!(in_demo_range(f, labels), "{f} Hz");
+        }
+        for f in [0.49, 1.95, 2.08] {
+            assert!(!in_demo_range(f, labels), "{f} Hz");
+        }
+    }
 }

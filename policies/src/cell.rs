@@ -267,12 +267,16 @@ mod tests {
                     .map(|j| wh[j] as f64 * hn[j] + wc[j] as f64 * cn[j])
                     .sum::<f64>()
             };
-            let eps = 1e-3f32;
-            for k in 0..4 * hd {
-                let (mut up, mut dn) = (z0.clone(), z0.clone());
+            // the central difference of `f` in coordinate `k` of `v`
+            let central = |v: &[f32], k: usize, f: &dyn Fn(&[f32]) -> f64| {
+                let eps = 1e-3f32;
+                let (mut up, mut dn) = (v.to_vec(), v.to_vec());
                 up[k] += eps;
                 dn[k] -= eps;
-                let num = (loss(&up, &c0) - loss(&dn, &c0)) / (2.0 * eps as f64);
+                (f(&up) - f(&dn)) / (2.0 * eps as f64)
+            };
+            for k in 0..4 * hd {
+                let num = central(&z0, k, &|z| loss(z, &c0));
                 assert!(
                     (dz[k] as f64 - num).abs() < 1e-3,
                     "∂L/∂z[{k}], H = {hd}: {} vs {num}",
@@ -280,10 +284,7 @@ mod tests {
                 );
             }
             for j in 0..hd {
-                let (mut up, mut dn) = (c0.clone(), c0.clone());
-                up[j] += eps;
-                dn[j] -= eps;
-                let num = (loss(&z0, &up) - loss(&z0, &dn)) / (2.0 * eps as f64);
+                let num = central(&c0, j, &|c| loss(&z0, c));
                 assert!(
                     (dc[j] as f64 - num).abs() < 1e-3,
                     "∂L/∂c_prev[{j}], H = {hd}"

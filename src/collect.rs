@@ -324,3 +324,41 @@ fn device_summary(d: &DeviceParams) -> serde_json::Value {
         "encoder_counts_per_rev": d.encoder.counts_per_rev,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Spread (standard deviation) of the slave's shoulder angle θ2 over the strokes.
+    fn shoulder_spread_rad(aim_drift_m: f64) -> (f64, bool) {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let plan = CollectPlan::load(&root.join("scenarios/collect.toml")).expect("plan");
+        let device = DeviceParams::load(&root.join("assets/touch.toml")).expect("device");
+        let mut operator = plan.operator.clone();
+        operator.aim_drift_m = aim_drift_m;
+        let spec = EpisodeSpec {
+            index: 0,
+            freq_hz: 1.22,
+            height_m: 0.056,
+            seed: 3,
+            duration_s: 12.0,
+        };
+        let erase = plan.erase.as_ref().expect("erase");
+        let (ep, entry) = demonstrate(&device, erase, &operator, spec, None).expect("episode");
+        let th2 = &ep.column("slave_theta2_rad").expect("θ2")[3000..];
+        let mean = th2.iter().sum::<f64>() / th2.len() as f64;
+        let var = th2.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / th2.len() as f64;
+        (var.sqrt(), entry.extra["success"] == true)
+    }
+
+    #[test]
+    fn the_wandering_aim_shows_in_the_posture_and_the_person_still_erases() {
+        let (steady, ok_steady) = shoulder_spread_rad(0.0);
+        let (wandering, ok_wandering) = shoulder_spread_rad(0.003);
+        assert!(ok_steady && ok_wandering, "both demonstrations erase the line");
+        assert!(
+            wandering > 1.5 * steady,
+            "θ2 spread {wandering:.4} rad with a 3 mm aim drift vs {steady:.4} rad without"
+        );
+    }
+}

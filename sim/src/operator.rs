@@ -19,7 +19,12 @@
 //! - **Adaptation, once per stroke**: enlarge or shrink the hand's swing so the slave's
 //!   eraser reaches just past the working area's limits; move the stroke in or out so the
 //!   eraser stays on the line; press harder when the line is not disappearing as fast as
-//!   intended, lighter when it is ahead. This is how the person compensates for the
+//!   intended, lighter when it is ahead. The aim itself wanders from stroke to stroke
+//!   (planning noise, a random walk that the radial correction keeps bounded: van Beers
+//!   2009, "Motor learning is optimally tuned to the properties of motor noise", finds
+//!   trial-to-trial aim drift of a few millimetres in repeated movements), so the
+//!   demonstrations hold the eraser near the line, not on it, and show the corrections.
+//!   This is how the person compensates for the
 //!   control delay and the dynamic interaction: at high frequency the hand swings wider
 //!   than the slave, and the master leads.
 
@@ -63,8 +68,14 @@ pub struct OperatorParams {
     pub press_step_n: f64,
     /// The person means to have the working area erased after this long [s].
     pub intended_erase_time_s: f64,
-    /// Standard deviation of the hand's positional tremor/noise [m].
+    /// Standard deviation of the hand's positional tremor/noise [m], drawn afresh for
+    /// every stroke (execution noise: it does not accumulate).
     pub hand_noise_m: f64,
+    /// Standard deviation of the per-stroke change of where the person aims the stroke
+    /// radially [m] (planning noise: it accumulates as a random walk until the radial
+    /// correction notices the eraser off the line).
+    #[serde(default)]
+    pub aim_drift_m: f64,
 }
 
 /// The person first settles the eraser on the paper, then strokes [s].
@@ -234,7 +245,8 @@ impl Operator {
             let dragging = short && self.swing_rad >= 0.95 * max_swing;
             // radius: keep the eraser on the line
             let mean_radius = self.stroke_radius_sum_m / self.stroke_samples.max(1) as f64;
-            self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius);
+            self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius)
+                + p.aim_drift_m * gaussian(&mut self.rng);
             // press: erase at the intended pace
             let intended =
                 ((self.time_s - 2.0 * SETTLE_S) / p.intended_erase_time_s).clamp(0.0, 1.0);

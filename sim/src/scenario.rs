@@ -534,6 +534,12 @@ impl CollectPlan {
             "0–0.01 m",
         )?;
         check(
+            "operator.aim_drift_m",
+            o.aim_drift_m,
+            (0.0..=0.01).contains(&o.aim_drift_m),
+            "0–0.01 m",
+        )?;
+        check(
             "operator.target_turn_margin_rad",
             o.target_turn_margin_rad,
             (0.0..=0.3).contains(&o.target_turn_margin_rad),

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Regenerates the figures in docs/ and prints the numbers README quotes: the default
+# demonstrations (Figs. 4–5), the preliminary experiment (Figs. 9–10) and the default
+# erasing and cucumber sweeps of the shipped model against motion copying (Figs. 13–18,
+# 20). About 2 minutes on 2 cores. Usage: scripts/figures.sh [simbench]
+# (The Bode diagram comes from scripts/calibration.sh; the loss curve from `train`.)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${1:-$root/target/release/simbench}
+out=$root/out/figures
+mkdir -p "$out" "$root/docs"
+cd "$root"
+
+"$bin" collect --out "$out/demos" --force
+"$bin" plot dataset "$out/demos"
+cp "$out/demos/plots/theta_s1.png" docs/demos-theta_s1.png
+cp "$out/demos/plots/tau_s1.png" docs/demos-tau_s1.png
+
+"$bin" replay --out "$out/replay"
+cp "$out/replay/replay_theta_s1.png" docs/replay-theta_s1.png
+
+"$bin" sweep --out "$out/sweep"
+cp "$out/sweep/success_nn.png" docs/sweep-success-nn.png
+cp "$out/sweep/success_motion-copy.png" docs/sweep-success-motion-copy.png
+cp "$out/sweep/frequency.png" docs/sweep-frequency.png
+cp "$out/sweep/traces_theta_s1_nn.png" docs/sweep-traces-theta_s1-nn.png
+cp "$out/sweep/traces_theta_s1_motion-copy.png" docs/sweep-traces-theta_s1-motion-copy.png
+
+"$bin" sweep --grid scenarios/sweep-slice.toml --out "$out/sweep-slice"
+cp "$out/sweep-slice/success_nn.png" docs/slice-success-nn.png
+cp "$out/sweep-slice/success_motion-copy.png" docs/slice-success-motion-copy.png
+
+echo "figures in docs/; reports in $out/sweep/report.md and $out/sweep-slice/report.md"

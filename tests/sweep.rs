@@ -50,14 +50,15 @@ fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_sha
     );
     // what of the paper's findings the shipped model does reproduce (the rest is the
     // ignored test below): the commanded frequency within 10 % inside the
-    // demonstrations' range, and adapting to the demonstrations' own heights
+    // demonstrations' range, and adapting to every height up to 6.9 cm — the
+    // demonstrations' own, one between them and one above them
     let nn = &s["methods"]["nn"];
     let err = nn["max_rel_freq_error_in_range"].as_f64().expect("error");
     assert!(
         err <= 0.10,
         "NN frequency error {err} inside the demonstrations' range"
     );
-    for h in ["3.50", "5.60"] {
+    for h in ["3.50", "4.70", "5.60", "6.90"] {
         let (n, m) = (
             rate(&nn["by_height"][h]),
             rate(&s["methods"]["motion-copy"]["by_height"][h]),
@@ -118,7 +119,7 @@ fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_sha
 /// by the shipped model — README's "Evaluation" gives the numbers — so it is ignored
 /// until it is; run it with `cargo test --release -- --ignored`.
 #[test]
-#[ignore = "the shipped model does not yet reproduce the paper's findings; see README, Evaluation"]
+#[ignore = "the shipped model trails motion copying at 7.6 cm and erases 89 % overall; see README, Evaluation"]
 fn the_reduced_sweep_shows_the_papers_findings() {
     let s = reduced_sweep(&temp_dir("sweep-findings"));
     let (nn, mc) = (&s["methods"]["nn"], &s["methods"]["motion-copy"]);

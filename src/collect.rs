@@ -355,7 +355,10 @@ mod tests {
     fn the_wandering_aim_shows_in_the_posture_and_the_person_still_erases() {
         let (steady, ok_steady) = shoulder_spread_rad(0.0);
         let (wandering, ok_wandering) = shoulder_spread_rad(0.003);
-        assert!(ok_steady && ok_wandering, "both demonstrations erase the line");
+        assert!(
+            ok_steady && ok_wandering,
+            "both demonstrations erase the line"
+        );
         assert!(
             wandering > 1.5 * steady,
             "θ2 spread {wandering:.4} rad with a 3 mm aim drift vs {steady:.4} rad without"

@@ -43,6 +43,9 @@ pub struct MethodSummary {
 /// The paper's findings, checked on this sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct Findings {
+    /// The method the findings are about: `nn` (the shipped model) when it ran, else the
+    /// one model directory of the sweep; none when no network, or several, ran.
+    pub network: Option<String>,
     /// NN success ≥ motion-copy success at every height.
     pub nn_at_least_motion_copy_every_height: Option<bool>,
     /// NN overall success (paper: 98.2 %).
@@ -68,6 +71,21 @@ pub struct Summary {
     pub methods: BTreeMap<String, MethodSummary>,
     /// The paper's findings.
     pub findings: Findings,
+}
+
+/// The network whose findings a sweep reports: `nn` if it ran, else the only method
+/// that is neither a baseline nor the scripted stroke (a model directory).
+fn network_method<'a>(methods: impl Iterator<Item = &'a String>) -> Option<String> {
+    let nets: Vec<&String> = methods
+        .filter(|m| !matches!(m.as_str(), "motion-copy" | "slave-replay" | "scripted"))
+        .collect();
+    if nets.iter().any(|m| m.as_str() == "nn") {
+        Some("nn".to_owned())
+    } else if let [only] = nets.as_slice() {
+        Some((*only).clone())
+    } else {
+        None
+    }
 }
 
 fn key(x: f64) -> String {
@@ -175,9 +193,11 @@ pub fn summarize(grid: &SweepGrid, rows: &[TrialRow]) -> Summary {
             },
         );
     }
-    let nn = methods.get("nn");
+    let network = network_method(methods.keys());
+    let nn = network.as_ref().and_then(|m| methods.get(m));
     let mc = methods.get("motion-copy");
     let findings = Findings {
+        network: network.clone(),
         nn_at_least_motion_copy_every_height: nn.zip(mc).map(|(n, c)| {
             n.by_height
                 .iter()
@@ -263,13 +283,17 @@ pub fn write(
     }
     let f = &summary.findings;
     md += &format!(
-        "\n## The paper's findings, on this sweep\n\n- NN success ≥ motion copying at every height: **{}**\n- NN overall success: **{}** (paper: 98.2 %)\n- NN frequency within 10 % of the command inside the demonstrations' range ({:.2}–{:.2} Hz): **{}** (largest error {})\n- fastest measured NN frequency: **{}** (paper: 2.08 Hz from 2.69 Hz; bandwidth ≈ 2.3 Hz)\n\n",
+        "\n## The paper's findings, on this sweep\n\nThe network: {}\n\n- NN success ≥ motion copying at every height: **{}**\n- NN overall success: **{}** (paper: 98.2 %)\n- NN frequency within 10 % of the command inside the demonstrations' range ({:.2}–{:.2} Hz): **{}** (largest error {})\n- fastest measured NN frequency: **{}** (paper: 2.08 Hz from 2.69 Hz; bandwidth ≈ 2.3 Hz)\n\n",
+        f.network.as_deref().map_or("none (no single network in this sweep)".into(), |m| format!("`{m}`")),
         f.nn_at_least_motion_copy_every_height.map_or("n/a".into(), |b| b.to_string()),
         f.nn_overall_success.map_or("n/a".into(), |x| format!("{:.1} %", 100.0 * x)),
         summary.demo_range_hz.0,
         summary.demo_range_hz.1,
         f.nn_freq_within_10pct_in_range.map_or("n/a".into(), |b| b.to_string()),
-        summary.methods.get("nn").map_or("n/a".into(), |n| format!("{:.1} %", 100.0 * n.max_rel_freq_error_in_range)),
+        f.network
+            .as_ref()
+            .and_then(|m| summary.methods.get(m))
+            .map_or("n/a".into(), |n| format!("{:.1} %", 100.0 * n.max_rel_freq_error_in_range)),
         f.nn_fastest_measured_hz.map_or("n/a".into(), |x| format!("{x:.2} Hz")),
     );
     // figures
@@ -447,10 +471,12 @@ fn traces(
                 extrapolation: false,
             };
             let (_, log) = sweep::run_trial(grid, &base, device, &cache, &spec)?;
-            // 4 s after the first 5 s
+            // 4 s after the first 5 s (or the last 4 s of a shorter trial)
+            let end_s = log.time_s.last().copied().unwrap_or(0.0);
+            let t0 = (end_s - 4.0).clamp(0.0, 5.0);
             let pts = |g: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
                 (0..log.time_s.len())
-                    .filter(|&k| log.time_s[k] >= 5.0 && log.time_s[k] < 9.0 && k % 4 == 0)
+                    .filter(|&k| log.time_s[k] >= t0 && log.time_s[k] < t0 + 4.0 && k % 4 == 0)
                     .map(|k| (log.time_s[k], g(k)))
                     .collect()
             };
@@ -494,5 +520,19 @@ mod tests {
         for f in [0.49, 1.95, 2.08] {
             assert!(!in_demo_range(f, labels), "{f} Hz");
         }
+    }
+
+    #[test]
+    fn the_findings_are_about_the_shipped_model_or_the_one_model_directory() {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let pick = |v: &[&str]| network_method(names(v).iter());
+        assert_eq!(pick(&["motion-copy", "nn"]).as_deref(), Some("nn"));
+        assert_eq!(pick(&["nn", "out/m"]).as_deref(), Some("nn"));
+        assert_eq!(
+            pick(&["motion-copy", "out/m/snapshots/epoch-01000"]).as_deref(),
+            Some("out/m/snapshots/epoch-01000")
+        );
+        assert_eq!(pick(&["out/a", "out/b"]), None);
+        assert_eq!(pick(&["motion-copy", "slave-replay", "scripted"]), None);
     }
 }

@@ -167,3 +167,32 @@ fn bad_sweep_input_gets_one_clear_line() {
         "g.toml",
     );
 }
+
+#[test]
+fn a_short_sweep_of_a_model_directory_reports_its_findings() {
+    let dir = temp_dir("sweep-short");
+    let grid = dir.join("g.toml");
+    std::fs::write(&grid, "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6]\ntrials = 1\nseed = 0\nduration_s = 3.0\n").expect("write");
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/model");
+    let out = dir.join("out");
+    let s = json(&simbench(&[
+        "sweep",
+        "--grid",
+        grid.to_str().expect("utf8"),
+        "--methods",
+        &format!("{model},motion-copy"),
+        "--out",
+        out.to_str().expect("utf8"),
+        "--json",
+    ]));
+    // the findings are about the one network in the sweep, even when it is named by path
+    assert_eq!(s["findings"]["network"], model, "{}", s["findings"]);
+    assert!(s["findings"]["nn_overall_success"].is_number());
+    // a trial shorter than the traces' usual 5–9 s window still gets its traces
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(
+        report.contains(&format!("The network: `{model}`")),
+        "{report}"
+    );
+    assert!(out.join("traces_theta_s1_motion-copy.png").is_file());
+}

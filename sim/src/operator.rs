@@ -245,8 +245,14 @@ impl Operator {
             let dragging = short && self.swing_rad >= 0.95 * max_swing;
             // radius: keep the eraser on the line
             let mean_radius = self.stroke_radius_sum_m / self.stroke_samples.max(1) as f64;
-            self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius)
-                + p.aim_drift_m * gaussian(&mut self.rng);
+            // the aim's random walk (drawn only when on, so `aim_drift_m = 0` is the
+            // steady-aim operator draw for draw)
+            let drift_m = if p.aim_drift_m > 0.0 {
+                p.aim_drift_m * gaussian(&mut self.rng)
+            } else {
+                0.0
+            };
+            self.radius_m += p.radial_gain * (rig.env().line_radius_m() - mean_radius) + drift_m;
             // press: erase at the intended pace
             let intended =
                 ((self.time_s - 2.0 * SETTLE_S) / p.intended_erase_time_s).clamp(0.0, 1.0);

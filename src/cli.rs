@@ -53,6 +53,8 @@ enum Command {
     Merge(MergeArgs),
     /// Rank a training run's snapshots by closed-loop success on a validation grid.
     Select(SelectArgs),
+    /// Join trained models into an ensemble that averages their predictions.
+    Ensemble(EnsembleArgs),
     /// The preliminary experiment (§IV-B): replay a fast demonstration's master vs slave responses.
     Replay(ReplayArgs),
     /// Figures of a dataset or a run.
@@ -109,9 +111,27 @@ struct SelectArgs {
     /// Device file.
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
+    /// Also write the ensemble of the K best candidates to OUT/ensemble (see `simbench
+    /// ensemble`).
+    #[arg(long, value_name = "K")]
+    ensemble: Option<usize>,
     /// Print the ranking as JSON.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Debug, Args)]
+struct EnsembleArgs {
+    /// Model directories (single networks trained on the same data with the same
+    /// architecture, e.g. snapshots of one run), at least two.
+    #[arg(required = true, num_args = 1..)]
+    models: Vec<PathBuf>,
+    /// Output model directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Overwrite an existing output directory.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -449,6 +469,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => run_sweep(args),
         Command::Merge(args) => run_merge(args),
         Command::Select(args) => run_select(args),
+        Command::Ensemble(args) => run_ensemble(args),
     }
 }
 
@@ -523,9 +544,27 @@ fn run_select(a: SelectArgs) -> anyhow::Result<()> {
         bail!("--jobs 0: expected at least one thread");
     }
     let models = select::candidates(&a.models)?;
+    if let Some(k) = a.ensemble {
+        if k < 2 || k > models.len() {
+            bail!(
+                "--ensemble {k}: expected between 2 and the {} candidates in {}",
+                models.len(),
+                a.models.display()
+            );
+        }
+    }
     let device = sim::DeviceParams::load(&a.device)?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let ranked = select::run(&grid, &models, &device, a.jobs, &a.out, progress)?;
+    let ensemble = match a.ensemble {
+        Some(k) => {
+            let dir = a.out.join("ensemble");
+            let best: Vec<PathBuf> = ranked.iter().take(k).map(|c| c.model.clone()).collect();
+            policies::model::save_ensemble(&dir, &best)?;
+            Some(dir)
+        }
+        None => None,
+    };
     if a.json {
         return emit(&format!("{}\n", serde_json::to_string_pretty(&ranked)?));
     }
@@ -538,6 +577,32 @@ fn run_select(a: SelectArgs) -> anyhow::Result<()> {
             best.trials,
             path.display(),
             a.out.join("select.csv").display()
+        );
+    }
+    if let (Some(dir), Some(k)) = (&ensemble, a.ensemble) {
+        text += &format!("ensemble of the {k} best: {}\n", dir.display());
+    }
+    emit(&text)
+}
+
+fn run_ensemble(a: EnsembleArgs) -> anyhow::Result<()> {
+    let occupied = std::fs::read_dir(&a.out).is_ok_and(|mut d| d.next().is_some());
+    if occupied && !a.force {
+        bail!(
+            "{} already exists and is not empty: pass --force to overwrite it",
+            a.out.display()
+        );
+    }
+    let cfg = policies::model::save_ensemble(&a.out, &a.models)?;
+    let mut text = format!(
+        "ensemble of {} models → {}\n",
+        cfg.ensemble.len(),
+        a.out.display()
+    );
+    for m in &cfg.ensemble {
+        text += &format!(
+            "  {} (epoch {}, train loss {:.3e})\n",
+            m.model, m.epochs, m.final_train_loss
         );
     }
     emit(&text)

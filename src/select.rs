@@ -100,7 +100,7 @@ pub fn run(
     let rows = sweep::run(&grid, device, None, jobs, out, progress)?;
     let mut ranked = Vec::with_capacity(models.len());
     for (m, name) in models.iter().zip(&grid.methods) {
-        let (_, cfg) = policies::model::load(m)
+        let (_, cfg) = policies::model::load_members(m)
             .with_context(|| format!("{}: loading the model", m.display()))?;
         let mine: Vec<&TrialRow> = rows.iter().filter(|r| &r.method == name).collect();
         let n = mine.len();

@@ -406,7 +406,7 @@ pub fn run(
     for m in &grid.methods {
         // a missing or mismatched model fails now, not in the middle of the sweep
         if let PolicyChoice::Nn(dir) = m.parse::<PolicyChoice>()? {
-            policies::model::load(&dir)
+            policies::model::load_members(&dir)
                 .with_context(|| format!("method {m}: loading the model"))?;
         }
     }

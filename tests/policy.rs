@@ -153,6 +153,48 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     }
     let csv = std::fs::read_to_string(sel.join("select.csv")).expect("select.csv");
     assert_eq!(csv.lines().count(), 3, "{csv}");
+
+    // the two snapshots as an ensemble, written by `select --ensemble` or `ensemble`,
+    // drive a trial like one network
+    let sel_args = [
+        "select",
+        "--models",
+        m,
+        "--grid",
+        grid.to_str().expect("utf8"),
+        "--out",
+        sel.to_str().expect("utf8"),
+    ];
+    let o = simbench(&[&sel_args[..], &["--ensemble", "2"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cfg: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(sel.join("ensemble/config.json")).expect("config"),
+    )
+    .expect("json");
+    assert_eq!(cfg["ensemble"].as_array().expect("members").len(), 2);
+    let e = sel.join("ensemble");
+    let t = erase(&["--policy", e.to_str().expect("utf8"), "--duration-s", "3"]);
+    assert!(t["success"].is_boolean(), "{t}");
+    assert_clean_error(
+        &simbench(&[&sel_args[..], &["--ensemble", "3"]].concat()),
+        "--ensemble 3",
+    );
+    let snaps: Vec<String> = ranked
+        .iter()
+        .map(|c| c["model"].as_str().expect("path").to_owned())
+        .collect();
+    let joined = dir.join("joined");
+    let j = joined.to_str().expect("utf8");
+    let o = simbench(&["ensemble", "--out", j, &snaps[0], &snaps[1]]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean_error(
+        &simbench(&["ensemble", "--out", j, &snaps[0], &snaps[1]]),
+        "--force",
+    );
+    assert_clean_error(
+        &simbench(&["ensemble", "--out", j, "--force", &snaps[0]]),
+        "at least two",
+    );
     assert_clean_error(
         &simbench(&["select", "--models", d]),
         "no model directories",

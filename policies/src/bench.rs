@@ -160,6 +160,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, St
             final_val_loss: None,
             wall_s: 0.0,
         },
+        ensemble: Vec::new(),
     };
     let mut policy = model::CnnLstmPolicy::new(net, config)?;
     let mut lat = Vec::with_capacity(steps);

@@ -5,6 +5,11 @@
 //! statistics of inputs and targets, the dataset's fingerprint and how it was trained).
 //! Loading checks every field and every tensor's name, shape, dtype and finiteness, so a
 //! corrupt, truncated or mismatched model is an error that says what is wrong.
+//!
+//! A model may also be an *ensemble*: several networks of the same architecture trained
+//! on the same data (in practice snapshots of one training run), whose predictions the
+//! policy averages. Its `config.json` lists the members in `ensemble` and its weights
+//! file holds member `i`'s tensors as `member{i}.<name>`. [`save_ensemble`] builds one.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -87,8 +92,31 @@ pub struct ModelConfig {
     pub target_norm: MinMax,
     /// The training data.
     pub dataset: DatasetInfo,
-    /// The training run.
+    /// The training run (of the first member, for an ensemble).
     pub training: TrainingInfo,
+    /// The networks whose predictions this model averages, in the order of its weights;
+    /// empty for a single network.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ensemble: Vec<EnsembleMember>,
+}
+
+/// One network of an ensemble, and where it came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleMember {
+    /// The model directory it was copied from, as given.
+    pub model: String,
+    /// Its epochs of training.
+    pub epochs: usize,
+    /// Its training loss at that epoch (normalised MSE).
+    pub final_train_loss: f64,
+    /// Its validation loss at that epoch, if any was held out.
+    pub final_val_loss: Option<f64>,
+}
+
+/// Prefix of member `i`'s tensors in an ensemble's weights file.
+fn member_prefix(i: usize) -> String {
+    format!("member{i}.")
 }
 
 impl ModelConfig {
@@ -173,6 +201,10 @@ pub fn save(dir: &Path, net: &CnnLstm, config: &ModelConfig) -> Result<(), Model
     write_atomic(&dir.join(WEIGHTS_FILE), |p| {
         candle_core::safetensors::save(&tensors, p).map_err(|e| e.to_string())
     })?;
+    write_config(dir, config)
+}
+
+fn write_config(dir: &Path, config: &ModelConfig) -> Result<(), ModelError> {
     let json = serde_json::to_string_pretty(config).map_err(|e| ModelError::Config {
         path: dir.join(CONFIG_FILE),
         msg: e.to_string(),
@@ -215,8 +247,25 @@ pub fn load_config(dir: &Path) -> Result<ModelConfig, ModelError> {
     Ok(cfg)
 }
 
-/// Loads the model in `dir`: its configuration and its network.
+/// Loads the single-network model in `dir`: its configuration and its network. An
+/// ensemble is an error here; [`load_members`] reads both kinds.
 pub fn load(dir: &Path) -> Result<(CnnLstm, ModelConfig), ModelError> {
+    let (mut nets, cfg) = load_members(dir)?;
+    if !cfg.ensemble.is_empty() {
+        return Err(ModelError::Config {
+            path: dir.join(CONFIG_FILE),
+            msg: format!(
+                "an ensemble of {} networks, expected a single network (a training run's model or snapshot)",
+                cfg.ensemble.len()
+            ),
+        });
+    }
+    Ok((nets.remove(0), cfg))
+}
+
+/// Loads the model in `dir`, a single network or an ensemble: its configuration and
+/// its networks (one, or every member in order).
+pub fn load_members(dir: &Path) -> Result<(Vec<CnnLstm>, ModelConfig), ModelError> {
     let cfg = load_config(dir)?;
     let path = dir.join(WEIGHTS_FILE);
     if !path.is_file() {
@@ -231,25 +280,123 @@ pub fn load(dir: &Path) -> Result<(CnnLstm, ModelConfig), ModelError> {
     };
     let tensors = candle_core::safetensors::load(&path, &Device::Cpu)
         .map_err(|e| weights(format!("not a readable safetensors file ({e})")))?;
-    let tensors: BTreeMap<String, Tensor> = tensors.into_iter().collect();
-    let net = CnnLstm::from_tensors(cfg.architecture, tensors)
-        .map_err(|e| weights(format!("{e} (architecture {:?})", cfg.architecture)))?;
-    Ok((net, cfg))
+    let mut tensors: BTreeMap<String, Tensor> = tensors.into_iter().collect();
+    let build = |what: String, t: BTreeMap<String, Tensor>| {
+        CnnLstm::from_tensors(cfg.architecture, t)
+            .map_err(|e| weights(format!("{what}{e} (architecture {:?})", cfg.architecture)))
+    };
+    if cfg.ensemble.is_empty() {
+        let net = build(String::new(), tensors)?;
+        return Ok((vec![net], cfg));
+    }
+    let mut nets = Vec::with_capacity(cfg.ensemble.len());
+    for i in 0..cfg.ensemble.len() {
+        let prefix = member_prefix(i);
+        let names: Vec<String> = tensors
+            .keys()
+            .filter(|k| k.starts_with(&prefix))
+            .cloned()
+            .collect();
+        let mine = names
+            .into_iter()
+            .filter_map(|k| {
+                let t = tensors.remove(&k)?;
+                Some((k[prefix.len()..].to_string(), t))
+            })
+            .collect();
+        nets.push(build(format!("member {i}: "), mine)?);
+    }
+    if let Some(extra) = tensors.keys().next() {
+        return Err(weights(format!(
+            "unexpected tensor `{extra}` for an ensemble of {} members",
+            cfg.ensemble.len()
+        )));
+    }
+    Ok((nets, cfg))
 }
 
-/// The learned policy: a [`CnnLstm`] with its normalisation, stepped every 20 ms.
+/// Why models cannot form an ensemble: the first field in which `other` differs from
+/// `first`, or `None` when they agree on architecture, normalisation and data.
+fn ensemble_mismatch(first: &ModelConfig, other: &ModelConfig) -> Option<&'static str> {
+    if first.architecture != other.architecture {
+        Some("architecture")
+    } else if first.input_norm != other.input_norm || first.target_norm != other.target_norm {
+        Some("input or target normalisation")
+    } else if first.dataset.fingerprint != other.dataset.fingerprint {
+        Some("training data (dataset fingerprint)")
+    } else {
+        None
+    }
+}
+
+/// Writes into `dir` the ensemble of the single-network models in `members` (at least
+/// two, trained on the same data with the same architecture): their weights side by
+/// side and the first one's configuration with the members listed. Returns that
+/// configuration.
+pub fn save_ensemble(dir: &Path, members: &[PathBuf]) -> Result<ModelConfig, ModelError> {
+    if members.len() < 2 {
+        return Err(ModelError::Config {
+            path: dir.join(CONFIG_FILE),
+            msg: format!(
+                "{} member(s) given: an ensemble needs at least two models",
+                members.len()
+            ),
+        });
+    }
+    let mut tensors = std::collections::HashMap::new();
+    let mut config: Option<ModelConfig> = None;
+    let mut listed = Vec::with_capacity(members.len());
+    for (i, m) in members.iter().enumerate() {
+        let (net, cfg) = load(m)?;
+        if let Some(first) = &config {
+            if let Some(field) = ensemble_mismatch(first, &cfg) {
+                return Err(ModelError::Config {
+                    path: m.join(CONFIG_FILE),
+                    msg: format!(
+                        "its {field} differs from that of {}: an ensemble's members must share architecture, normalisation and training data",
+                        members[0].display()
+                    ),
+                });
+            }
+        }
+        listed.push(EnsembleMember {
+            model: m.display().to_string(),
+            epochs: cfg.training.epochs,
+            final_train_loss: cfg.training.final_train_loss,
+            final_val_loss: cfg.training.final_val_loss,
+        });
+        for (name, t) in net.tensors() {
+            tensors.insert(format!("{}{name}", member_prefix(i)), t);
+        }
+        config.get_or_insert(cfg);
+    }
+    let mut config = config.expect("at least two members");
+    config.software_version = env!("CARGO_PKG_VERSION").to_string();
+    config.ensemble = listed;
+    std::fs::create_dir_all(dir).map_err(|source| ModelError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write_atomic(&dir.join(WEIGHTS_FILE), |p| {
+        candle_core::safetensors::save(&tensors, p).map_err(|e| e.to_string())
+    })?;
+    write_config(dir, &config)?;
+    Ok(config)
+}
+
+/// The learned policy: a [`CnnLstm`] (or an ensemble of them, whose predictions it
+/// averages) with its normalisation, stepped every 20 ms.
 #[derive(Debug)]
 pub struct CnnLstmPolicy {
-    net: CnnLstm,
+    members: Vec<(CnnLstm, Stepper)>,
     config: ModelConfig,
-    state: Stepper,
 }
 
 impl CnnLstmPolicy {
-    /// The policy of the model in `dir`.
+    /// The policy of the model in `dir` (a single network or an ensemble).
     pub fn load(dir: &Path) -> Result<Self, ModelError> {
-        let (net, config) = load(dir)?;
-        Self::new(net, config).map_err(|msg| ModelError::Weights {
+        let (nets, config) = load_members(dir)?;
+        Self::from_members(nets, config).map_err(|msg| ModelError::Weights {
             path: dir.join(WEIGHTS_FILE),
             msg,
         })
@@ -257,13 +404,33 @@ impl CnnLstmPolicy {
 
     /// The policy of an in-memory network.
     pub fn new(net: CnnLstm, config: ModelConfig) -> Result<Self, String> {
-        let state = net.stepper().map_err(|e| e.to_string())?;
-        Ok(Self { net, config, state })
+        Self::from_members(vec![net], config)
+    }
+
+    /// The policy that averages the predictions of `nets` (at least one), which share
+    /// `config`'s normalisation.
+    pub fn from_members(nets: Vec<CnnLstm>, config: ModelConfig) -> Result<Self, String> {
+        if nets.is_empty() {
+            return Err("a policy needs at least one network".into());
+        }
+        let members = nets
+            .into_iter()
+            .map(|net| {
+                let state = net.stepper().map_err(|e| e.to_string())?;
+                Ok((net, state))
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Self { members, config })
     }
 
     /// The model's configuration.
     pub fn config(&self) -> &ModelConfig {
         &self.config
+    }
+
+    /// Networks whose predictions are averaged (1 for a single network).
+    pub fn members(&self) -> usize {
+        self.members.len()
     }
 }
 
@@ -277,11 +444,20 @@ impl Policy for CnnLstmPolicy {
             x[6 + j] = s.torque_nm[j] as f32;
         }
         x[INPUTS - 1] = obs.freq_cmd_hz as f32;
-        let y = self
-            .net
-            .step(&mut self.state, &self.config.input_norm.normalize(&x))
-            .map_err(|e| PolicyError(e.to_string()))?;
-        let y = self.config.target_norm.denormalize(&y);
+        let x = self.config.input_norm.normalize(&x);
+        // the mean of the normalised predictions: denormalising is affine, so this is
+        // the mean prediction in physical units
+        let mut mean = [0.0f32; TARGETS];
+        let n = self.members.len() as f32;
+        for (net, state) in &mut self.members {
+            let y = net
+                .step(state, &x)
+                .map_err(|e| PolicyError(e.to_string()))?;
+            for (m, v) in mean.iter_mut().zip(y) {
+                *m += v / n;
+            }
+        }
+        let y = self.config.target_norm.denormalize(&mean);
         Ok(JointState {
             theta_rad: std::array::from_fn(|j| y[j] as f64),
             omega_rad_s: std::array::from_fn(|j| y[3 + j] as f64),
@@ -290,6 +466,8 @@ impl Policy for CnnLstmPolicy {
     }
 
     fn reset(&mut self) {
-        self.state.reset();
+        for (_, state) in &mut self.members {
+            state.reset();
+        }
     }
 }

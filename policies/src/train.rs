@@ -584,6 +584,7 @@ pub fn train(
             final_val_loss: last.1,
             wall_s,
         },
+        ensemble: Vec::new(),
     };
     let checkpoint = |net: &CnnLstm,
                       adam: &Adam,
@@ -961,5 +962,117 @@ mod tests {
             v.chunks(INPUTS).all(|r| r[INPUTS - 1] == 0.0),
             "the frequency is untouched"
         );
+    }
+
+    /// The policy's predictions over a few steps of a made-up slave response.
+    fn predictions(policy: &mut model::CnnLstmPolicy) -> Vec<[f64; 9]> {
+        use crate::{Observation, Policy};
+        policy.reset();
+        (0..25)
+            .map(|k| {
+                let t = k as f64 * 0.02;
+                let slave = control::JointState {
+                    theta_rad: [0.2 * (7.0 * t).sin(), 0.2, 0.76],
+                    omega_rad_s: [1.4 * (7.0 * t).cos(), 0.0, 0.0],
+                    torque_nm: [0.05 * (7.0 * t).cos(), -0.02, 0.01],
+                };
+                let y = policy
+                    .step(&Observation {
+                        slave,
+                        freq_cmd_hz: 1.1,
+                    })
+                    .expect("step");
+                let mut v = [0.0; 9];
+                v[..3].copy_from_slice(&y.theta_rad);
+                v[3..6].copy_from_slice(&y.omega_rad_s);
+                v[6..].copy_from_slice(&y.torque_nm);
+                v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn an_ensemble_averages_its_members_and_refuses_models_that_do_not_belong_together() {
+        let data = swings("ensemble");
+        let (a, b) = (out_dir("ensemble-a"), out_dir("ensemble-b"));
+        go(&data, &a, &tiny(2), false).expect("train a");
+        go(&data, &b, &TrainConfig { seed: 4, ..tiny(2) }, false).expect("train b");
+        let ens = out_dir("ensemble-ab");
+        let cfg = model::save_ensemble(&ens, &[a.clone(), b.clone()]).expect("ensemble");
+        assert_eq!(cfg.ensemble.len(), 2);
+        assert_eq!(cfg.ensemble[1].model, b.display().to_string());
+
+        // its members come back bit for bit, in order
+        let (nets, _) = model::load_members(&ens).expect("load");
+        let (na, _) = model::load(&a).expect("a");
+        let (nb, _) = model::load(&b).expect("b");
+        for (n, m) in nets.iter().zip([&na, &nb]) {
+            assert_eq!(n.tensors().len(), m.tensors().len());
+            for ((k1, t1), (k2, t2)) in n.tensors().iter().zip(m.tensors().iter()) {
+                assert_eq!(k1, k2);
+                let (v1, v2) = (
+                    t1.flatten_all()
+                        .and_then(|t| t.to_vec1::<f32>())
+                        .expect("v"),
+                    t2.flatten_all()
+                        .and_then(|t| t.to_vec1::<f32>())
+                        .expect("v"),
+                );
+                assert!(
+                    v1.iter().zip(&v2).all(|(p, q)| p.to_bits() == q.to_bits()),
+                    "{k1}"
+                );
+            }
+        }
+        // and its prediction is the members' mean, step after step
+        let pa = predictions(&mut model::CnnLstmPolicy::load(&a).expect("a"));
+        let pb = predictions(&mut model::CnnLstmPolicy::load(&b).expect("b"));
+        let mut pe = model::CnnLstmPolicy::load(&ens).expect("ensemble");
+        assert_eq!(pe.members(), 2);
+        let pe = predictions(&mut pe);
+        let mut differ = false;
+        for ((ya, yb), ye) in pa.iter().zip(&pb).zip(&pe) {
+            for i in 0..9 {
+                let mean = 0.5 * (ya[i] + yb[i]);
+                assert!(
+                    (ye[i] - mean).abs() <= 1e-5 * (1.0 + mean.abs()),
+                    "{i}: {} vs {mean}",
+                    ye[i]
+                );
+                differ |= (ya[i] - yb[i]).abs() > 1e-4;
+            }
+        }
+        assert!(differ, "the two members should not predict alike");
+
+        // an ensemble is not a single network, nor a member of another ensemble
+        let e = model::load(&ens).expect_err("not single");
+        assert!(e.to_string().contains("ensemble of 2"), "{e}");
+        let e = model::save_ensemble(&out_dir("ensemble-nested"), &[a.clone(), ens.clone()])
+            .expect_err("nested");
+        assert!(e.to_string().contains("ensemble of 2"), "{e}");
+        // one model is not an ensemble
+        let e = model::save_ensemble(&out_dir("ensemble-one"), std::slice::from_ref(&a))
+            .expect_err("one");
+        assert!(e.to_string().contains("at least two"), "{e}");
+        // a model of other data does not belong
+        let other_data = {
+            let (dir, mut w) = testdata::writer("ensemble-other");
+            for (i, f) in [0.7, 1.5].into_iter().enumerate() {
+                testdata::add_swing(&mut w, i, f, 3000);
+            }
+            dir
+        };
+        let c = out_dir("ensemble-c");
+        go(&other_data, &c, &tiny(2), false).expect("train c");
+        let e = model::save_ensemble(&out_dir("ensemble-ac"), &[a.clone(), c.clone()])
+            .expect_err("other data");
+        assert!(e.to_string().contains("differs"), "{e}");
+        // a missing member's weights are named
+        let weights = ens.join(model::WEIGHTS_FILE);
+        let mut t = candle_core::safetensors::load(&weights, &Device::Cpu).expect("read");
+        t.retain(|k, _| !k.starts_with("member1."));
+        candle_core::safetensors::save(&t, &weights).expect("write");
+        let e = model::load_members(&ens).expect_err("member 1 gone");
+        assert!(e.to_string().contains("member 1"), "{e}");
     }
 }

@@ -412,6 +412,10 @@ struct BenchArgs {
     /// Simulated seconds to run.
     #[arg(long, default_value_t = 20.0)]
     duration_s: f64,
+    /// Time this model directory's policy (--what policy; e.g. the shipped ensemble)
+    /// instead of a freshly initialised network of the default shape.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Print the result as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -880,13 +884,25 @@ fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
 }
 
 fn run_bench_policy(args: &BenchArgs) -> anyhow::Result<()> {
-    let t = policies::bench::inference_step(policies::cnn_lstm::CnnLstmConfig::default(), 20_000)
-        .map_err(|e| anyhow::anyhow!(e))?;
+    const STEPS: usize = 20_000;
+    let (t, what) = match &args.model {
+        Some(dir) => {
+            let mut p = policies::model::CnnLstmPolicy::load(dir)
+                .with_context(|| format!("loading the model in {}", dir.display()))?;
+            let what = format!("{}, {} network(s)", dir.display(), p.members());
+            (policies::bench::policy_step(&mut p, STEPS), what)
+        }
+        None => (
+            policies::bench::inference_step(policies::cnn_lstm::CnnLstmConfig::default(), STEPS),
+            "CNN(16)+LSTM(50)".to_string(),
+        ),
+    };
+    let t = t.map_err(|e| anyhow::anyhow!(e))?;
     if args.json {
         emit(&format!("{}\n", serde_json::to_string_pretty(&t)?))
     } else {
         emit(&format!(
-            "policy step (CNN(16)+LSTM(50), one 20 ms step, {} steps): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (budget 20 ms, target p99 < 500 µs)\n",
+            "policy step ({what}, one 20 ms step, {} steps): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (budget 20 ms, target p99 < 500 µs)\n",
             t.steps, t.p50_us, t.p99_us, t.max_us
         ))
     }

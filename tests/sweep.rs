@@ -21,7 +21,7 @@ fn reduced_sweep(out: &std::path::Path) -> serde_json::Value {
 }
 
 #[test]
-fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_shards() {
+fn the_reduced_sweep_shows_the_papers_findings_repeats_exactly_and_merges_from_shards() {
     let dir = temp_dir("sweep");
     let out = dir.join("a");
     let s = reduced_sweep(&out);
@@ -48,26 +48,26 @@ fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_sha
         rate(&mc["3.50"]),
         rate(&mc["5.60"])
     );
-    // what of the paper's findings the shipped model does reproduce (the rest is the
-    // ignored test below): the commanded frequency within 10 % inside the
-    // demonstrations' range, and adapting to every height up to 6.9 cm — the
-    // demonstrations' own, one between them and one above them
-    let nn = &s["methods"]["nn"];
+    // the paper's qualitative findings (issue 6): the NN succeeds at least as often as
+    // motion copying at every height, 90 % or more overall, and runs at the commanded
+    // frequency within 10 % inside the demonstrations' range
+    let (nn, mc) = (&s["methods"]["nn"], &s["methods"]["motion-copy"]);
+    for (h, r) in nn["by_height"].as_object().expect("heights") {
+        let m = &mc["by_height"][h];
+        assert!(
+            rate(r) >= rate(m),
+            "at {h} cm the NN succeeded {} vs motion copying {}",
+            rate(r),
+            rate(m)
+        );
+    }
+    let overall = rate(&nn["overall"]);
+    assert!(overall >= 0.9, "NN overall success {overall}");
     let err = nn["max_rel_freq_error_in_range"].as_f64().expect("error");
     assert!(
         err <= 0.10,
         "NN frequency error {err} inside the demonstrations' range"
     );
-    for h in ["3.50", "4.70", "5.60", "6.90"] {
-        let (n, m) = (
-            rate(&nn["by_height"][h]),
-            rate(&s["methods"]["motion-copy"]["by_height"][h]),
-        );
-        assert!(
-            n >= m && n >= 0.8,
-            "at {h} cm the NN succeeded {n}, motion copying {m}"
-        );
-    }
     for f in [
         "results.csv",
         "summary.json",
@@ -112,34 +112,6 @@ fn the_reduced_sweep_reports_every_condition_repeats_exactly_and_merges_from_sha
     assert_clean_error(
         &simbench(&["merge", "--out", merged.to_str().expect("utf8"), &shards[0]]),
         "missing",
-    );
-}
-
-/// The paper's qualitative findings on the reduced sweep (issue 6). Not yet reproduced
-/// by the shipped model — README's "Evaluation" gives the numbers — so it is ignored
-/// until it is; run it with `cargo test --release -- --ignored`.
-#[test]
-#[ignore = "the shipped model trails motion copying at 7.6 cm and erases 89 % overall; see README, Evaluation"]
-fn the_reduced_sweep_shows_the_papers_findings() {
-    let s = reduced_sweep(&temp_dir("sweep-findings"));
-    let (nn, mc) = (&s["methods"]["nn"], &s["methods"]["motion-copy"]);
-    for (h, r) in nn["by_height"].as_object().expect("heights") {
-        let m = &mc["by_height"][h];
-        assert!(
-            rate(r) >= rate(m),
-            "at {h} cm the NN succeeded {} vs motion copying {}",
-            rate(r),
-            rate(m)
-        );
-    }
-    let overall = rate(&nn["overall"]);
-    assert!(overall >= 0.9, "NN overall success {overall}");
-    let err = nn["max_rel_freq_error_in_range"]
-        .as_f64()
-        .expect("freq error");
-    assert!(
-        err <= 0.10,
-        "NN frequency error {err} inside the demonstrations' range"
     );
 }
 

@@ -163,6 +163,15 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, St
         ensemble: Vec::new(),
     };
     let mut policy = model::CnnLstmPolicy::new(net, config)?;
+    policy_step(&mut policy, steps)
+}
+
+/// Times `steps` 20 ms steps of `policy` (after 50 untimed ones), fed a made-up slave
+/// response.
+pub fn policy_step(policy: &mut dyn Policy, steps: usize) -> Result<StepTiming, String> {
+    if steps == 0 {
+        return Err("no steps to time".into());
+    }
     let mut lat = Vec::with_capacity(steps);
     let mut obs = Observation {
         slave: control::JointState::default(),

@@ -336,7 +336,7 @@ fn ensemble_mismatch(first: &ModelConfig, other: &ModelConfig) -> Option<&'stati
 pub fn save_ensemble(dir: &Path, members: &[PathBuf]) -> Result<ModelConfig, ModelError> {
     if members.len() < 2 {
         return Err(ModelError::Config {
-            path: dir.join(CONFIG_FILE),
+            path: dir.to_path_buf(),
             msg: format!(
                 "{} member(s) given: an ensemble needs at least two models",
                 members.len()

@@ -13,6 +13,12 @@
 //! 14 of 14 validation trials at 1.1–1.7 Hz whatever it is told). The best has the most
 //! such trials, then the most successes, then the highest mean erased fraction, then
 //! the lower validation loss.
+//!
+//! Even so, one snapshot's closed-loop behaviour changes from snapshot to snapshot far
+//! more than its loss does; `select --ensemble K` joins the K best into one model whose
+//! policy averages their predictions ([`policies::model::save_ensemble`]), which is
+//! steadier (README, "Evaluation": the five best of each of five runs erased 84–100 %
+//! of the evaluation sweep, their best single snapshots 67–88 %).
 
 use std::path::{Path, PathBuf};
 

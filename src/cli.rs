@@ -978,18 +978,19 @@ fn run_plot_dataset(args: PlotDatasetArgs) -> anyhow::Result<()> {
         return emit(&format!("{}\n", serde_json::to_string_pretty(&stats)?));
     }
     let mut text = format!(
-        "{:>8} {:>8} {:>9} {:>12} {:>11} {:>13}\n",
-        "height", "cmd Hz", "label Hz", "θs1 amp rad", "τs1 rms mNm", "τs1 amp mNm"
+        "{:>8} {:>8} {:>9} {:>12} {:>11} {:>13} {:>13}\n",
+        "height", "cmd Hz", "label Hz", "θs1 amp rad", "τs1 rms mNm", "τs1 amp mNm", "τs1 fund mNm"
     );
     for s in &stats {
         text += &format!(
-            "{:>6.1}cm {:>8.2} {:>9.3} {:>12.3} {:>11.1} {:>13.1}\n",
+            "{:>6.1}cm {:>8.2} {:>9.3} {:>12.3} {:>11.1} {:>13.1} {:>13.1}\n",
             100.0 * s.height_m,
             s.freq_cmd_hz,
             s.label_freq_hz,
             s.theta1_amplitude_rad,
             1e3 * s.tau1_rms_nm,
-            1e3 * s.tau1_amplitude_nm
+            1e3 * s.tau1_amplitude_nm,
+            1e3 * s.tau1_fundamental_nm
         );
     }
     for f in files {

@@ -24,6 +24,28 @@ pub struct EpisodeStats {
     pub tau1_rms_nm: f64,
     /// Half the 2–98 % range of τ_s1 [N·m].
     pub tau1_amplitude_nm: f64,
+    /// Amplitude of τ_s1's component at the label frequency [N·m] (over whole cycles):
+    /// the stroke's own torque, without the turns' transients.
+    pub tau1_fundamental_nm: f64,
+}
+
+/// Amplitude of the component of `x` (sampled at `rate_hz`) at `freq_hz`, over the
+/// largest whole number of its cycles: `2·|mean((x − x̄)·e^{−iωt})|`. NaN when there is
+/// not one whole cycle.
+fn fundamental_amplitude(x: &[f64], rate_hz: f64, freq_hz: f64) -> f64 {
+    let cycles = (x.len() as f64 / rate_hz * freq_hz).floor();
+    let n = (cycles / freq_hz * rate_hz).round() as usize;
+    if !(cycles >= 1.0) || n == 0 || n > x.len() {
+        return f64::NAN;
+    }
+    let x = &x[..n];
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let w = std::f64::consts::TAU * freq_hz / rate_hz;
+    let (re, im) = x.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
+        let phase = w * k as f64;
+        (re + (v - mean) * phase.cos(), im - (v - mean) * phase.sin())
+    });
+    2.0 * re.hypot(im) / n as f64
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -61,6 +83,11 @@ pub fn stats(dir: &Path) -> anyhow::Result<Vec<EpisodeStats>> {
             theta1_amplitude_rad: half_range(&theta),
             tau1_rms_nm: rms,
             tau1_amplitude_nm: half_range(&tau),
+            tau1_fundamental_nm: fundamental_amplitude(
+                &tau,
+                manifest.sample_rate_hz,
+                e.label_freq_hz,
+            ),
         });
     }
     Ok(out)
@@ -118,4 +145,26 @@ pub fn plot(dir: &Path, height_m: f64, out: &Path) -> anyhow::Result<Vec<std::pa
         written.push(png);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fundamental_amplitude;
+
+    #[test]
+    fn the_fundamental_is_the_amplitude_at_the_stroke_frequency_alone() {
+        let (rate, f) = (1000.0, 1.3);
+        // an offset, the stroke at 0.1 and a third harmonic at 0.05, over 7.5 s (not a
+        // whole number of cycles)
+        let x: Vec<f64> = (0..7500)
+            .map(|k| {
+                let t = k as f64 / rate;
+                0.02 + 0.1 * (std::f64::consts::TAU * f * t + 0.4).sin()
+                    + 0.05 * (3.0 * std::f64::consts::TAU * f * t).sin()
+            })
+            .collect();
+        let a = fundamental_amplitude(&x, rate, f);
+        assert!((a - 0.1).abs() < 1e-3, "{a}");
+        assert!(fundamental_amplitude(&x[..500], rate, f).is_nan());
+    }
 }

@@ -17,9 +17,9 @@
 //! Even so, one snapshot's closed-loop behaviour changes from snapshot to snapshot far
 //! more than its loss does; `select --ensemble K` joins the K best into one model whose
 //! policy averages their predictions ([`policies::model::save_ensemble`]), which is
-//! steadier on average (README, "Evaluation": over six runs the five best erased
-//! 80–100 % of the evaluation sweep, 89.9 % on average, their best single snapshots
-//! 67–88 %, 81.7 % on average; in one run of the six the ensemble did worse).
+//! steadier on average (README, "Evaluation": over seven runs the five best erased
+//! 57–100 % of the evaluation sweep, 85.2 % on average, their best single snapshots
+//! 56–88 %, 78.0 % on average; in one run of the seven the ensemble did worse).
 
 use std::path::{Path, PathBuf};
 

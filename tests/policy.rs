@@ -128,7 +128,7 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     )
     .expect("grid");
     let sel = dir.join("select");
-    let ranked = json(&simbench(&[
+    let sel_args = [
         "select",
         "--models",
         m,
@@ -136,8 +136,8 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
         grid.to_str().expect("utf8"),
         "--out",
         sel.to_str().expect("utf8"),
-        "--json",
-    ]));
+    ];
+    let ranked = json(&simbench(&[&sel_args[..], &["--json"]].concat()));
     let ranked = ranked.as_array().expect("a ranking");
     let epochs: std::collections::BTreeSet<u64> = ranked
         .iter()
@@ -156,15 +156,6 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
 
     // the two snapshots as an ensemble, written by `select --ensemble` or `ensemble`,
     // drive a trial like one network
-    let sel_args = [
-        "select",
-        "--models",
-        m,
-        "--grid",
-        grid.to_str().expect("utf8"),
-        "--out",
-        sel.to_str().expect("utf8"),
-    ];
     let o = simbench(&[&sel_args[..], &["--ensemble", "2"]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cfg: serde_json::Value = serde_json::from_str(

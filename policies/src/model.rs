@@ -250,16 +250,16 @@ pub fn load_config(dir: &Path) -> Result<ModelConfig, ModelError> {
 /// Loads the single-network model in `dir`: its configuration and its network. An
 /// ensemble is an error here; [`load_members`] reads both kinds.
 pub fn load(dir: &Path) -> Result<(CnnLstm, ModelConfig), ModelError> {
-    let (mut nets, cfg) = load_members(dir)?;
-    if !cfg.ensemble.is_empty() {
+    let members = load_config(dir)?.ensemble.len();
+    if members > 0 {
         return Err(ModelError::Config {
             path: dir.join(CONFIG_FILE),
             msg: format!(
-                "an ensemble of {} networks, expected a single network (a training run's model or snapshot)",
-                cfg.ensemble.len()
+                "an ensemble of {members} networks, expected a single network (a training run's model or snapshot)"
             ),
         });
     }
+    let (mut nets, cfg) = load_members(dir)?;
     Ok((nets.remove(0), cfg))
 }
 

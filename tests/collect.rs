@@ -168,15 +168,21 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
         .iter()
         .fold((f64::MAX, f64::MIN), |(l, h), &a| (l.min(a), h.max(a)));
     assert!(hi / lo < 1.15, "θs1 amplitudes at 5.6 cm: {amps:?}");
-    // Fig. 5, in part: the slowest strokes need more torque than the next ones (the
-    // person presses harder and the Stribeck dip); see README for the fast end
+    // Fig. 5: the torque at the stroke frequency is greatest at the fastest strokes
+    // (inertia) and falls towards the slower ones, but the slowest need somewhat more
+    // than the next (the person presses harder and the Stribeck rise of friction)
     let tau: Vec<f64> = at(0.056)
         .iter()
-        .map(|s| s["tau1_amplitude_nm"].as_f64().expect("tau"))
+        .map(|s| s["tau1_fundamental_nm"].as_f64().expect("tau"))
         .collect();
+    let fastest = tau[tau.len() - 1];
+    assert!(
+        tau[..tau.len() - 1].iter().all(|&t| t < fastest),
+        "τs1 fundamentals at 5.6 cm, 0.61–1.83 Hz: {tau:?}: the fastest is not the greatest"
+    );
     assert!(
         tau[0] > tau[1],
-        "τs1 amplitude at 0.61 Hz {} vs 0.85 Hz {}",
+        "τs1 fundamental at 0.61 Hz {} vs 0.85 Hz {}",
         tau[0],
         tau[1]
     );

@@ -240,6 +240,17 @@ impl Eraser {
         }
     }
 
+    /// How much of the working area's graphite has been removed [-]: 0 for a fresh
+    /// line, 1 once it is gone — how pale the line looks, as a person sees it.
+    pub fn faded_fraction(&self) -> f64 {
+        let cells = self.working_area_cells();
+        if cells == 0 {
+            0.0
+        } else {
+            1.0 - self.working_area_graphite() / cells as f64
+        }
+    }
+
     /// Graphite left in the working area, summed over its cells [cell units].
     pub fn working_area_graphite(&self) -> f64 {
         self.cells

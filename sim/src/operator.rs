@@ -18,8 +18,12 @@
 //!   and the seen erasure are those of 0.15 s ago.
 //! - **Adaptation, once per stroke**: enlarge or shrink the hand's swing so the slave's
 //!   eraser reaches just past the working area's limits; move the stroke in or out so the
-//!   eraser stays on the line; press harder when the line is not disappearing as fast as
-//!   intended, lighter when it is ahead. The aim itself wanders from stroke to stroke
+//!   eraser stays on the line; press harder when the line is not fading as fast as
+//!   intended, lighter when it is ahead. The person judges the progress by how pale the
+//!   line has become (the graphite removed from the working area), which is what the
+//!   eye sees; the success rule's count of cells below a threshold stays at zero while
+//!   every cell is still half dark and then jumps, and a person pressing for that count
+//!   overshoots (issue 4: the press then stayed up to 0.8 N after the line was gone). The aim itself wanders from stroke to stroke
 //!   (planning noise, a random walk that the radial correction keeps bounded: van Beers
 //!   2009, "Motor learning is optimally tuned to the properties of motor noise", finds
 //!   trial-to-trial aim drift of a few millimetres in repeated movements), so the
@@ -89,7 +93,7 @@ const MAX_SWING_FACTOR: f64 = 1.6;
 struct Percept {
     slave_yaw_rad: f64,
     slave_radius_m: f64,
-    erased_fraction: f64,
+    faded_fraction: f64,
 }
 
 /// The simulated demonstrator.
@@ -173,7 +177,7 @@ impl Operator {
         self.percepts.push_back(Percept {
             slave_yaw_rad: slave.position_m[1].atan2(slave.position_m[0]),
             slave_radius_m: slave.position_m[0].hypot(slave.position_m[1]),
-            erased_fraction: rig.env().erased_fraction(),
+            faded_fraction: rig.env().faded_fraction(),
         });
         let seen = if self.percepts.len() > self.delay_ticks {
             self.percepts.pop_front().unwrap_or_default()
@@ -256,9 +260,9 @@ impl Operator {
             // press: erase at the intended pace
             let intended =
                 ((self.time_s - 2.0 * SETTLE_S) / p.intended_erase_time_s).clamp(0.0, 1.0);
-            if dragging || seen.erased_fraction > intended + 0.05 {
+            if dragging || seen.faded_fraction > intended + 0.05 {
                 self.press_n -= 0.5 * p.press_step_n;
-            } else if seen.erased_fraction < intended - 0.05 && !short {
+            } else if seen.faded_fraction < intended - 0.05 && !short {
                 self.press_n += p.press_step_n;
             }
             self.press_n = self.press_n.clamp(p.press_range_n[0], p.press_range_n[1]);

@@ -15,6 +15,7 @@ cd "$root"
 "$bin" plot dataset "$out/demos"
 cp "$out/demos/plots/theta_s1.png" docs/demos-theta_s1.png
 cp "$out/demos/plots/tau_s1.png" docs/demos-tau_s1.png
+cp "$out/demos/plots/tau_s1_amplitude.png" docs/demos-tau_s1_amplitude.png
 
 "$bin" replay --out "$out/replay"
 cp "$out/replay/replay_theta_s1.png" docs/replay-theta_s1.png

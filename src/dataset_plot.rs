@@ -94,7 +94,9 @@ pub fn stats(dir: &Path) -> anyhow::Result<Vec<EpisodeStats>> {
 }
 
 /// Draws θ_s1(t) and τ_s1(t) of each frequency at `height_m` (4 s windows from t = 3 s)
-/// into `out/theta_s1.{png,svg}` and `out/tau_s1.{png,svg}`.
+/// into `out/theta_s1.{png,svg}` and `out/tau_s1.{png,svg}`, and τ_s1's amplitude
+/// against the stroke frequency (fundamental and peak) into
+/// `out/tau_s1_amplitude.{png,svg}`.
 pub fn plot(dir: &Path, height_m: f64, out: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
     let manifest = Manifest::load(dir)?;
     let chosen: Vec<_> = manifest
@@ -144,6 +146,48 @@ pub fn plot(dir: &Path, height_m: f64, out: &Path) -> anyhow::Result<Vec<std::pa
         line_plot(&s, &title, "time [s]", y, &png, &svg)?;
         written.push(png);
     }
+    // Fig. 5 in numbers: τ_s1's amplitude against the stroke frequency
+    let at_height: Vec<EpisodeStats> = stats(dir)?
+        .into_iter()
+        .filter(|s| (s.height_m - height_m).abs() < 5e-4)
+        .collect();
+    let curve = |f: fn(&EpisodeStats) -> f64| -> Vec<(f64, f64)> {
+        at_height
+            .iter()
+            .map(|s| (s.label_freq_hz, 1e3 * f(s)))
+            .collect()
+    };
+    let (fundamental, peak) = (
+        curve(|s| s.tau1_fundamental_nm),
+        curve(|s| s.tau1_amplitude_nm),
+    );
+    let s = [
+        Series {
+            label: "at the stroke frequency (fundamental)",
+            xy: &fundamental,
+        },
+        Series {
+            label: "peak (half the 2–98 % range)",
+            xy: &peak,
+        },
+    ];
+    let (png, svg) = (
+        out.join("tau_s1_amplitude.png"),
+        out.join("tau_s1_amplitude.svg"),
+    );
+    let title = format!(
+        "demonstrations at {:.1} cm: τs1 amplitude",
+        100.0 * height_m
+    );
+    line_plot(
+        &s,
+        &title,
+        "stroke frequency [Hz]",
+        "τs1 amplitude [mN·m]",
+        &png,
+        &svg,
+    )?;
+    written.push(png);
     Ok(written)
 }
 

@@ -186,7 +186,9 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
         tau[0],
         tau[1]
     );
-    assert!(dir.join("plots/theta_s1.png").exists() && dir.join("plots/tau_s1.png").exists());
+    for plot in ["theta_s1", "tau_s1", "tau_s1_amplitude"] {
+        assert!(dir.join(format!("plots/{plot}.png")).exists(), "{plot}.png");
+    }
     // the paper's training set: 15 000 ms / 20 ms × 21 trials × 20 augmentations ≈ 315 000
     let seqs = policies::training_data::augmented_sequences(&dir).expect("training data");
     assert_eq!(seqs.len(), 21 * 20);

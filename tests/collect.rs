@@ -145,6 +145,23 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
             e.file, e.extra
         );
     }
+    // the person presses harder at the slowest strokes than at the fastest (§I: "the
+    // eraser is actively pressed against the paper surface during low-speed operation")
+    for h in [0.035, 0.056, 0.066] {
+        let press = |f: f64| {
+            m.episodes
+                .iter()
+                .find(|e| (e.height_m - h).abs() < 1e-6 && (e.freq_cmd_hz - f).abs() < 1e-9)
+                .and_then(|e| e.extra["mean_normal_force_n"].as_f64())
+                .expect("mean normal force")
+        };
+        assert!(
+            press(0.61) > press(1.83),
+            "at {h} m: {} N at 0.61 Hz, {} N at 1.83 Hz",
+            press(0.61),
+            press(1.83)
+        );
+    }
     let stats = json(&simbench(&[
         "plot",
         "dataset",

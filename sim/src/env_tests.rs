@@ -122,6 +122,14 @@ fn a_stroke_removes_what_the_wear_law_predicts() {
         "removed {removed_per_cell:.4} per cell, wear law {expected_per_pass:.4} ({:+.1} %)",
         100.0 * rel
     );
+    // what a person sees: the line has paled by that amount, though no cell is yet
+    // below the success rule's threshold
+    assert!(eraser.erased_fraction() == 0.0);
+    approx::assert_relative_eq!(
+        eraser.faded_fraction(),
+        removed_per_cell,
+        max_relative = 1e-9
+    );
     // below the threshold pressure nothing goes
     let mut light = Eraser::new(p.clone(), REACH).expect("layout");
     let light_depth = 0.5 * p.wear.threshold_pressure_pa * p.footprint_m[0] * p.footprint_m[1]
@@ -138,6 +146,7 @@ fn a_stroke_removes_what_the_wear_law_predicts() {
         );
     }
     approx::assert_relative_eq!(light.working_area_graphite(), cells, max_relative = 1e-12);
+    assert_eq!(light.faded_fraction(), 0.0);
 }
 
 #[test]

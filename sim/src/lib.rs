@@ -32,7 +32,7 @@ pub use eraser::{
     ArmReach, EraseMetrics, EraseParams, Eraser, LineParams, WearParams, WorkingAreaParams,
 };
 pub use error::SimError;
-pub use operator::{Operator, OperatorParams};
+pub use operator::{Operator, OperatorParams, PerceivedProgress};
 pub use rig::{SimRig, Wall};
 pub use scenario::{CollectPlan, Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
 pub use slicer::{SliceMetrics, SliceParams, SliceSuccessParams, Slicer};

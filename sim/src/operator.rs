@@ -80,6 +80,24 @@ pub struct OperatorParams {
     /// correction notices the eraser off the line).
     #[serde(default)]
     pub aim_drift_m: f64,
+    /// What the person takes for the erasing progress they press for.
+    #[serde(default)]
+    pub perceived_progress: PerceivedProgress,
+}
+
+/// What the simulated person reads as the erasing progress.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PerceivedProgress {
+    /// How pale the line has become: the share of the working area's graphite removed
+    /// ([`Eraser::faded_fraction`]), which is what the eye sees.
+    FadedLine,
+    /// The success rule's count of cells below its graphite threshold
+    /// ([`Eraser::erased_fraction`]): zero while every cell is still half dark, then a
+    /// jump. The operator of the first demonstrations (the default when a plan does not
+    /// say, so that older plans give their demonstrations byte for byte).
+    #[default]
+    ErasedCells,
 }
 
 /// The person first settles the eraser on the paper, then strokes [s].
@@ -93,7 +111,7 @@ const MAX_SWING_FACTOR: f64 = 1.6;
 struct Percept {
     slave_yaw_rad: f64,
     slave_radius_m: f64,
-    faded_fraction: f64,
+    progress: f64,
 }
 
 /// The simulated demonstrator.
@@ -177,7 +195,10 @@ impl Operator {
         self.percepts.push_back(Percept {
             slave_yaw_rad: slave.position_m[1].atan2(slave.position_m[0]),
             slave_radius_m: slave.position_m[0].hypot(slave.position_m[1]),
-            faded_fraction: rig.env().faded_fraction(),
+            progress: match self.p.perceived_progress {
+                PerceivedProgress::FadedLine => rig.env().faded_fraction(),
+                PerceivedProgress::ErasedCells => rig.env().erased_fraction(),
+            },
         });
         let seen = if self.percepts.len() > self.delay_ticks {
             self.percepts.pop_front().unwrap_or_default()
@@ -260,9 +281,9 @@ impl Operator {
             // press: erase at the intended pace
             let intended =
                 ((self.time_s - 2.0 * SETTLE_S) / p.intended_erase_time_s).clamp(0.0, 1.0);
-            if dragging || seen.faded_fraction > intended + 0.05 {
+            if dragging || seen.progress > intended + 0.05 {
                 self.press_n -= 0.5 * p.press_step_n;
-            } else if seen.faded_fraction < intended - 0.05 && !short {
+            } else if seen.progress < intended - 0.05 && !short {
                 self.press_n += p.press_step_n;
             }
             self.press_n = self.press_n.clamp(p.press_range_n[0], p.press_range_n[1]);

@@ -18,12 +18,13 @@
 //!   and the seen erasure are those of 0.15 s ago.
 //! - **Adaptation, once per stroke**: enlarge or shrink the hand's swing so the slave's
 //!   eraser reaches just past the working area's limits; move the stroke in or out so the
-//!   eraser stays on the line; press harder when the line is not fading as fast as
-//!   intended, lighter when it is ahead. The person judges the progress by how pale the
-//!   line has become (the graphite removed from the working area), which is what the
-//!   eye sees; the success rule's count of cells below a threshold stays at zero while
-//!   every cell is still half dark and then jumps, and a person pressing for that count
-//!   overshoots (issue 4: the press then stayed up to 0.8 N after the line was gone). The aim itself wanders from stroke to stroke
+//!   eraser stays on the line; press harder when the line is not disappearing as fast as
+//!   intended, lighter when it is ahead. What the person reads as progress is
+//!   [`PerceivedProgress`]: how pale the line has become (the graphite removed from the
+//!   working area, what the eye sees), or the success rule's count of cells below its
+//!   threshold, which stays at zero while every cell is still half dark and then jumps,
+//!   so a person pressing for it overshoots (to 0.6–0.8 N, kept long after the line is
+//!   gone at slow strokes). The default plan keeps the count (README "Demonstrations"). The aim itself wanders from stroke to stroke
 //!   (planning noise, a random walk that the radial correction keeps bounded: van Beers
 //!   2009, "Motor learning is optimally tuned to the properties of motor noise", finds
 //!   trial-to-trial aim drift of a few millimetres in repeated movements), so the

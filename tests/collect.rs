@@ -8,6 +8,24 @@ fn collect(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
     simbench(&args)
 }
 
+/// One statistic of `simbench plot dataset DIR --json` for the episodes at `height_m`,
+/// in the manifest's order (ascending frequency).
+fn dataset_stat(dir: &std::path::Path, height_m: f64, key: &str) -> Vec<f64> {
+    let stats = json(&simbench(&[
+        "plot",
+        "dataset",
+        dir.to_str().expect("utf8"),
+        "--json",
+    ]));
+    stats
+        .as_array()
+        .expect("array")
+        .iter()
+        .filter(|s| (s["height_m"].as_f64().expect("h") - height_m).abs() < 1e-6)
+        .map(|s| s[key].as_f64().unwrap_or_else(|| panic!("{key}")))
+        .collect()
+}
+
 #[test]
 fn a_small_collection_writes_readable_labelled_episodes_deterministically() {
     let root = temp_dir("collect-small");
@@ -162,25 +180,8 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
             press(1.83)
         );
     }
-    let stats = json(&simbench(&[
-        "plot",
-        "dataset",
-        dir.to_str().expect("utf8"),
-        "--json",
-    ]));
-    let at = |h: f64| -> Vec<&serde_json::Value> {
-        stats
-            .as_array()
-            .expect("array")
-            .iter()
-            .filter(|s| (s["height_m"].as_f64().expect("h") - h).abs() < 1e-6)
-            .collect()
-    };
     // Fig. 4: the slave's stroke amplitude is almost the same at every frequency
-    let amps: Vec<f64> = at(0.056)
-        .iter()
-        .map(|s| s["theta1_amplitude_rad"].as_f64().expect("amp"))
-        .collect();
+    let amps = dataset_stat(&dir, 0.056, "theta1_amplitude_rad");
     let (lo, hi) = amps
         .iter()
         .fold((f64::MAX, f64::MIN), |(l, h), &a| (l.min(a), h.max(a)));
@@ -188,10 +189,7 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
     // Fig. 5, in part: the slowest strokes need more torque than the next ones (the
     // person presses harder and the Stribeck rise); the fastest do not need the most
     // with this operator: see the faded-line test below and README
-    let tau: Vec<f64> = at(0.056)
-        .iter()
-        .map(|s| s["tau1_amplitude_nm"].as_f64().expect("tau"))
-        .collect();
+    let tau = dataset_stat(&dir, 0.056, "tau1_amplitude_nm");
     assert!(
         tau[0] > tau[1],
         "τs1 amplitude at 0.61 Hz {} vs 0.85 Hz {}",
@@ -220,19 +218,7 @@ fn a_person_who_presses_for_how_pale_the_line_looks_gives_fig_5() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let stats = json(&simbench(&[
-        "plot",
-        "dataset",
-        dir.to_str().expect("utf8"),
-        "--json",
-    ]));
-    let tau: Vec<f64> = stats
-        .as_array()
-        .expect("array")
-        .iter()
-        .filter(|s| (s["height_m"].as_f64().expect("h") - 0.056).abs() < 1e-6)
-        .map(|s| s["tau1_fundamental_nm"].as_f64().expect("tau"))
-        .collect();
+    let tau = dataset_stat(&dir, 0.056, "tau1_fundamental_nm");
     assert_eq!(tau.len(), 7);
     // Fig. 5: the torque at the stroke frequency is greatest at the fastest strokes
     // (inertia) and falls towards the slower ones, but the slowest need somewhat more

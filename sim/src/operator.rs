@@ -24,8 +24,8 @@
 //!   working area, what the eye sees), or the success rule's count of cells below its
 //!   threshold, which stays at zero while every cell is still half dark and then jumps,
 //!   so a person pressing for it overshoots (to 0.6–0.8 N, kept long after the line is
-//!   gone at slow strokes). The default plan keeps the count (README "Demonstrations"). The aim itself wanders from stroke to stroke
-//!   (planning noise, a random walk that the radial correction keeps bounded: van Beers
+//!   gone at slow strokes). The default plan keeps the count (README "Demonstrations").
+//!   The aim itself wanders from stroke to stroke (planning noise, a random walk that the radial correction keeps bounded: van Beers
 //!   2009, "Motor learning is optimally tuned to the properties of motor noise", finds
 //!   trial-to-trial aim drift of a few millimetres in repeated movements), so the
 //!   demonstrations hold the eraser near the line, not on it, and show the corrections.

@@ -81,8 +81,10 @@ pub struct OperatorParams {
     /// correction notices the eraser off the line).
     #[serde(default)]
     pub aim_drift_m: f64,
-    /// What the person takes for the erasing progress they press for.
-    #[serde(default)]
+    /// What the person takes for the erasing progress they press for. Left out of a
+    /// written plan when it is the serde default, so that manifests of older datasets
+    /// are reproduced byte for byte.
+    #[serde(default, skip_serializing_if = "PerceivedProgress::is_erased_cells")]
     pub perceived_progress: PerceivedProgress,
 }
 
@@ -99,6 +101,12 @@ pub enum PerceivedProgress {
     /// say, so that older plans give their demonstrations byte for byte).
     #[default]
     ErasedCells,
+}
+
+impl PerceivedProgress {
+    fn is_erased_cells(&self) -> bool {
+        *self == Self::ErasedCells
+    }
 }
 
 /// The person first settles the eraser on the paper, then strokes [s].

@@ -292,6 +292,71 @@ impl Scenario {
     }
 }
 
+/// How many collection plans may stand on one another (a longer chain is taken for a
+/// cycle).
+const MAX_PLAN_DEPTH: usize = 8;
+
+/// When the plan in `text` (read from `path`) names another collection plan as its
+/// `base`: the base plan's keys (its own bases resolved first) with this file's on
+/// top, tables merged key by key, and `base` rewritten to the erasing scenario relative
+/// to `path`. `None` when `base` names an erasing scenario (or is missing: the
+/// deserialiser reports that).
+fn inherited_plan(path: &Path, text: &str, depth: usize) -> Result<Option<toml::Table>, SimError> {
+    let bad = |message: String| SimError::Scenario {
+        path: path.to_owned(),
+        message,
+    };
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| bad(crate::error::toml_error_line(text, &e)))?;
+    let Some(toml::Value::String(base)) = table.get("base").cloned() else {
+        return Ok(None);
+    };
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&base);
+    let base_text = read(&base_path)?;
+    let tag: TaskTag = toml::from_str(&base_text).map_err(|e| SimError::Scenario {
+        path: base_path.clone(),
+        message: crate::error::toml_error_line(&base_text, &e),
+    })?;
+    if tag.task != "collect" {
+        return Ok(None);
+    }
+    if depth >= MAX_PLAN_DEPTH {
+        return Err(bad(format!(
+            "base = \"{base}\": plans stand on more than {MAX_PLAN_DEPTH} others (a cycle?)"
+        )));
+    }
+    let mut merged = match inherited_plan(&base_path, &base_text, depth + 1)? {
+        Some(t) => t,
+        None => toml::from_str(&base_text).map_err(|e| SimError::Scenario {
+            path: base_path.clone(),
+            message: crate::error::toml_error_line(&base_text, &e),
+        })?,
+    };
+    // the base plan's environment, as seen from this file
+    if let Some(toml::Value::String(env)) = merged.get("base") {
+        let env = Path::new(&base).parent().unwrap_or(Path::new("")).join(env);
+        merged.insert(
+            "base".into(),
+            toml::Value::String(env.to_string_lossy().into_owned()),
+        );
+    }
+    table.remove("base");
+    merge_tables(&mut merged, table);
+    Ok(Some(merged))
+}
+
+/// Puts `top`'s keys over `under`'s; tables present in both are merged key by key.
+fn merge_tables(under: &mut toml::Table, top: toml::Table) {
+    for (key, value) in top {
+        match (under.get_mut(&key), value) {
+            (Some(toml::Value::Table(u)), toml::Value::Table(t)) => merge_tables(u, t),
+            (_, value) => {
+                under.insert(key, value);
+            }
+        }
+    }
+}
+
 fn read(path: &Path) -> Result<String, SimError> {
     std::fs::read_to_string(path).map_err(|source| SimError::Io {
         path: path.to_owned(),
@@ -403,14 +468,31 @@ pub struct CollectPlan {
 
 impl CollectPlan {
     /// Reads a plan and the erasing scenario it names, and validates both.
+    ///
+    /// `base` names either the erasing scenario or another collection plan. In the
+    /// second case this file's keys replace the base plan's, `[operator]` key by key,
+    /// so that a variant plan says only what differs (`collect-erased-cells.toml`).
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = read(path)?;
         let bad = |message: String| SimError::Scenario {
             path: path.to_owned(),
             message,
         };
-        let mut plan: Self =
-            toml::from_str(&text).map_err(|e| bad(crate::error::toml_error_line(&text, &e)))?;
+        let parse_err = |e: toml::de::Error| bad(crate::error::toml_error_line(&text, &e));
+        let mut plan: Self = match inherited_plan(path, &text, 0)? {
+            // parsed from the text itself, so that errors keep the offending line
+            None => toml::from_str(&text).map_err(parse_err)?,
+            Some(merged) => {
+                toml::Value::Table(merged)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| {
+                        bad(format!(
+                            "{} (in this plan or the plans under it)",
+                            e.message().replace('\n', " ")
+                        ))
+                    })?
+            }
+        };
         if plan.task != "collect" {
             return Err(bad(format!(
                 "task = \"{}\": a collection plan needs task = \"collect\"",
@@ -545,5 +627,62 @@ impl CollectPlan {
             (0.0..=0.3).contains(&o.target_turn_margin_rad),
             "0–0.3 rad",
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(name)
+    }
+
+    /// A fresh directory holding `files` (name, text).
+    fn plans(test: &str, files: &[(&str, String)]) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("simbench-plan-{test}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        for (name, text) in files {
+            std::fs::write(dir.join(name), text).expect("write plan");
+        }
+        dir
+    }
+
+    #[test]
+    fn a_plan_on_another_plan_changes_only_what_it_says() {
+        let base = CollectPlan::load(&shipped("collect.toml")).expect("collect.toml");
+        let text = format!(
+            "task = \"collect\"\nbase = \"{}\"\nseed = 7\n[operator]\ninitial_press_n = 0.5\n",
+            shipped("collect.toml").display()
+        );
+        let dir = plans("inherit", &[("variant.toml", text)]);
+        let variant = CollectPlan::load(&dir.join("variant.toml")).expect("variant");
+        let mut expected = base.clone();
+        expected.seed = 7;
+        expected.operator.initial_press_n = 0.5;
+        // the environment is the base plan's, named from the variant's directory
+        assert_eq!(variant.base, shipped("erase.toml"));
+        expected.base = variant.base.clone();
+        assert_eq!(variant, expected);
+    }
+
+    #[test]
+    fn a_plan_on_another_plan_still_rejects_unknown_keys_and_cycles() {
+        let text = format!(
+            "task = \"collect\"\nbase = \"{}\"\n[operator]\npress_harder = true\n",
+            shipped("collect.toml").display()
+        );
+        let dir = plans("typo", &[("variant.toml", text)]);
+        let e = CollectPlan::load(&dir.join("variant.toml")).expect_err("typo");
+        assert!(e.to_string().contains("press_harder"), "{e}");
+
+        let a = "task = \"collect\"\nbase = \"b.toml\"\n".to_string();
+        let b = "task = \"collect\"\nbase = \"a.toml\"\n".to_string();
+        let dir = plans("cycle", &[("a.toml", a), ("b.toml", b)]);
+        let e = CollectPlan::load(&dir.join("a.toml")).expect_err("cycle");
+        assert!(e.to_string().contains("cycle"), "{e}");
     }
 }

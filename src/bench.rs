@@ -9,9 +9,9 @@ use crate::{cli::TASK_POSE_RAD, rigloop::BilateralLoop};
 /// Speed of the loop.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub simulated_s: f64,
-    /// Wall-clock time [s] on one thread.
+    /// Wall-clock time \[s\] on one thread.
     pub wall_s: f64,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
@@ -49,7 +49,7 @@ pub fn bilateral_loop(device: &DeviceParams, duration_s: f64) -> anyhow::Result<
     })
 }
 
-/// Peak resident memory of this process [MiB] (`VmHWM`; NaN where /proc is absent).
+/// Peak resident memory of this process \[MiB\] (`VmHWM`; NaN where /proc is absent).
 pub fn peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()

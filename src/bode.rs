@@ -16,11 +16,11 @@ use crate::{plot::BodePoint, rigloop::SlaveLoop};
 pub struct BodeConfig {
     /// Joint index 0..3 (printed 1-based).
     pub joint: usize,
-    /// Amplitude of the commanded sine [rad].
+    /// Amplitude of the commanded sine \[rad\].
     pub amplitude_rad: f64,
-    /// Frequencies to measure [Hz], ascending.
+    /// Frequencies to measure \[Hz\], ascending.
     pub freqs_hz: Vec<f64>,
-    /// Slave pose around which the joint oscillates [rad].
+    /// Slave pose around which the joint oscillates \[rad\].
     pub pose_rad: [f64; 3],
     /// Seconds to settle before measuring (at least 2 periods are added).
     pub settle_s: f64,
@@ -33,19 +33,19 @@ pub struct BodeConfig {
 /// The measured response.
 #[derive(Debug, Clone, Serialize)]
 pub struct BodeResult {
-    /// The −3 dB frequency [Hz] (first downward crossing, log-interpolated), if inside the range.
+    /// The −3 dB frequency \[Hz\] (first downward crossing, log-interpolated), if inside the range.
     pub bandwidth_hz: Option<f64>,
     /// Joint, 1-based.
     pub joint: usize,
-    /// Amplitude of the commanded sine [rad].
+    /// Amplitude of the commanded sine \[rad\].
     pub amplitude_rad: f64,
-    /// Slave pose [rad].
+    /// Slave pose \[rad\].
     pub pose_rad: [f64; 3],
     /// Points of the response.
     pub points: Vec<BodePoint>,
 }
 
-/// Log-spaced frequencies from `min` to `max` [Hz].
+/// Log-spaced frequencies from `min` to `max` \[Hz\].
 pub fn log_space(min_hz: f64, max_hz: f64, n: usize) -> Vec<f64> {
     if n <= 1 {
         return vec![min_hz];

@@ -82,13 +82,13 @@ fn col(name: &str, unit: &str, description: &str) -> ColumnSpec {
 pub struct EpisodeSpec {
     /// Index in the plan (names the file).
     pub index: usize,
-    /// Metronome frequency [Hz].
+    /// Metronome frequency \[Hz\].
     pub freq_hz: f64,
-    /// Paper height [m].
+    /// Paper height \[m\].
     pub height_m: f64,
     /// Seed.
     pub seed: u64,
-    /// Length [s].
+    /// Length \[s\].
     pub duration_s: f64,
 }
 

@@ -12,13 +12,13 @@ use crate::plot::{line_plot, Series};
 /// One episode's stroke statistics (after the first 2 s).
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeStats {
-    /// Metronome frequency [Hz].
+    /// Metronome frequency \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Frequency label [Hz].
+    /// Frequency label \[Hz\].
     pub label_freq_hz: f64,
-    /// Paper height [m].
+    /// Paper height \[m\].
     pub height_m: f64,
-    /// Half the 2–98 % range of θ_s1 [rad].
+    /// Half the 2–98 % range of θ_s1 \[rad\].
     pub theta1_amplitude_rad: f64,
     /// RMS of τ_s1 [N·m].
     pub tau1_rms_nm: f64,

@@ -991,7 +991,7 @@ impl<'a> BodeFigure<'a> {
         Ok(())
     }
 
-    /// Writes "-3 dB at <bw> Hz" in a box next to the bandwidth line, at the
+    /// Writes "-3 dB at `<bw>` Hz" in a box next to the bandwidth line, at the
     /// bottom or top of the gain panel, wherever it covers neither the curve
     /// nor the -3 dB line.
     fn draw_bandwidth_label<DB: DrawingBackend>(

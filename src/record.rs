@@ -10,7 +10,7 @@ use control::{JointState, Pair};
 use rerun::RecordingStream;
 use sim::{Environment, Eraser, SimRig, Slicer};
 
-/// Default logging rate [Hz]: smooth to scrub, small on disk.
+/// Default logging rate \[Hz\]: smooth to scrub, small on disk.
 pub const DEFAULT_RECORD_HZ: f64 = 50.0;
 
 /// A recording being written.

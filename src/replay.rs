@@ -21,7 +21,7 @@ use crate::{
 pub struct ReplayComparison {
     /// |θ_s1 replay| / |θ_s1 original| at the stroke frequency [-].
     pub amplitude_ratio: f64,
-    /// Phase lag of the replay behind the original [deg] (positive: lags).
+    /// Phase lag of the replay behind the original \[deg\] (positive: lags).
     pub phase_lag_deg: f64,
     /// Erased fraction of the working area in the replay [-].
     pub erased_fraction: f64,
@@ -30,11 +30,11 @@ pub struct ReplayComparison {
 /// The experiment's result.
 #[derive(Debug, Clone, Serialize)]
 pub struct ReplayReport {
-    /// Metronome frequency of the demonstration [Hz].
+    /// Metronome frequency of the demonstration \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Its FFT label [Hz].
+    /// Its FFT label \[Hz\].
     pub label_freq_hz: f64,
-    /// Paper height [cm].
+    /// Paper height \[cm\].
     pub height_cm: f64,
     /// (a) master responses as commands.
     pub master_replay: ReplayComparison,

@@ -21,16 +21,16 @@ pub struct SweepGrid {
     pub task: String,
     /// Methods: `nn`, `motion-copy`, `slave-replay`, `scripted` or a model directory.
     pub methods: Vec<String>,
-    /// Frequency commands [Hz].
+    /// Frequency commands \[Hz\].
     pub freqs_hz: Vec<f64>,
-    /// Paper heights [cm] (erase); empty for the slicer's own height.
+    /// Paper heights \[cm\] (erase); empty for the slicer's own height.
     #[serde(default)]
     pub heights_cm: Vec<f64>,
     /// Trials per condition.
     pub trials: usize,
     /// Seed of trial 0; trial k uses `seed + k` (the same for every method).
     pub seed: u64,
-    /// Trial length [s].
+    /// Trial length \[s\].
     pub duration_s: f64,
     /// Extra commands above the demonstrations, at one height (the frequency study).
     #[serde(default)]
@@ -41,9 +41,9 @@ pub struct SweepGrid {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Extrapolation {
-    /// Frequency commands [Hz].
+    /// Frequency commands \[Hz\].
     pub freqs_hz: Vec<f64>,
-    /// Paper height [cm].
+    /// Paper height \[cm\].
     pub height_cm: f64,
 }
 
@@ -154,9 +154,9 @@ pub struct TrialSpec {
     pub index: usize,
     /// Method.
     pub method: String,
-    /// Paper height [cm], or the scenario's.
+    /// Paper height \[cm\], or the scenario's.
     pub height_cm: Option<f64>,
-    /// Frequency command [Hz].
+    /// Frequency command \[Hz\].
     pub freq_cmd_hz: f64,
     /// Repetition.
     pub trial: usize,
@@ -197,9 +197,9 @@ pub struct TrialRow {
     pub method: String,
     /// `erase` or `slice`.
     pub task: String,
-    /// Paper (or slicer) height [cm].
+    /// Paper (or slicer) height \[cm\].
     pub height_cm: f64,
-    /// Frequency command [Hz].
+    /// Frequency command \[Hz\].
     pub freq_cmd_hz: f64,
     /// Repetition.
     pub trial: usize,
@@ -213,11 +213,11 @@ pub struct TrialRow {
     pub erased_fraction: f64,
     /// The eraser left the paper (erase).
     pub left_work_area: bool,
-    /// Measured operating frequency: FFT peak of θ_s1 [Hz] (NaN when none).
+    /// Measured operating frequency: FFT peak of θ_s1 \[Hz\] (NaN when none).
     pub peak_freq_hz: f64,
-    /// Amplitude of θ_s1 [rad].
+    /// Amplitude of θ_s1 \[rad\].
     pub theta1_amplitude_rad: f64,
-    /// Mean normal force on the paper [N] (erase).
+    /// Mean normal force on the paper \[N\] (erase).
     pub mean_normal_force_n: f64,
     /// Complete slices (slice).
     pub slices: u32,

@@ -15,9 +15,9 @@ use crate::task::{DriverCache, PolicyChoice};
 /// Frequency reproduction of one method at one command (mean over trials).
 #[derive(Debug, Clone, Serialize)]
 pub struct FreqPoint {
-    /// Command [Hz].
+    /// Command \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Mean measured FFT peak of θ_s1 [Hz].
+    /// Mean measured FFT peak of θ_s1 \[Hz\].
     pub measured_hz: f64,
     /// |measured − command| / command.
     pub rel_error: f64,
@@ -30,9 +30,9 @@ pub struct FreqPoint {
 pub struct MethodSummary {
     /// Every trial of the main grid (not the extrapolation commands).
     pub overall: Rate,
-    /// By height [cm] (as text keys).
+    /// By height \[cm\] (as text keys).
     pub by_height: BTreeMap<String, Rate>,
-    /// By frequency command [Hz].
+    /// By frequency command \[Hz\].
     pub by_freq: BTreeMap<String, Rate>,
     /// Frequency reproduction at the frequency-study height.
     pub frequency: Vec<FreqPoint>,
@@ -63,9 +63,9 @@ pub struct Summary {
     pub task: String,
     /// Trials in all.
     pub trials: usize,
-    /// The demonstrations' frequency range [Hz] (the model's training labels).
+    /// The demonstrations' frequency range \[Hz\] (the model's training labels).
     pub demo_range_hz: (f64, f64),
-    /// Height of the frequency study [cm].
+    /// Height of the frequency study \[cm\].
     pub freq_study_height_cm: f64,
     /// Per method.
     pub methods: BTreeMap<String, MethodSummary>,

@@ -67,9 +67,9 @@ impl PolicyChoice {
 
 /// Frequency and height of the demonstration the baselines replay (the paper's).
 pub const BASELINE_DEMO_FREQ_HZ: f64 = 1.22;
-/// Paper height of that demonstration [m].
+/// Paper height of that demonstration \[m\].
 pub const BASELINE_DEMO_HEIGHT_M: f64 = 0.056;
-/// Playback loops over whole cycles after this much of the demonstration [s].
+/// Playback loops over whole cycles after this much of the demonstration \[s\].
 const BASELINE_STEADY_FROM_S: f64 = 3.0;
 
 /// A demonstration for the baselines: master and slave responses at 1 kHz.
@@ -79,7 +79,7 @@ pub struct Demo {
     pub master: Vec<control::JointState>,
     /// Slave responses.
     pub slave: Vec<control::JointState>,
-    /// Its FFT-peak frequency [Hz].
+    /// Its FFT-peak frequency \[Hz\].
     pub label_freq_hz: f64,
 }
 
@@ -161,13 +161,13 @@ fn driver(
 /// Parameters of the scripted stroke.
 #[derive(Debug, Clone, Copy)]
 pub struct ScriptParams {
-    /// Amplitude of joint 1 [rad].
+    /// Amplitude of joint 1 \[rad\].
     pub amplitude_rad: f64,
-    /// Downward force the script commands [N].
+    /// Downward force the script commands \[N\].
     pub press_force_n: f64,
 }
 
-/// The script aims at a surface this high whatever the real one is [m], 5 mm deep.
+/// The script aims at a surface this high whatever the real one is \[m\], 5 mm deep.
 const SCRIPT_REFERENCE_HEIGHT_M: f64 = 0.056 - 0.005;
 
 fn scripted(
@@ -213,11 +213,11 @@ pub struct EraseReport {
     pub task: &'static str,
     /// The driver.
     pub policy: String,
-    /// Paper height [cm].
+    /// Paper height \[cm\].
     pub height_cm: f64,
-    /// Frequency command [Hz].
+    /// Frequency command \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Trial length [s].
+    /// Trial length \[s\].
     pub duration_s: f64,
     /// Seed.
     pub seed: u64,
@@ -236,9 +236,9 @@ pub struct SliceReport {
     pub task: &'static str,
     /// The driver.
     pub policy: String,
-    /// Frequency command [Hz].
+    /// Frequency command \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Trial length [s].
+    /// Trial length \[s\].
     pub duration_s: f64,
     /// Seed.
     pub seed: u64,
@@ -354,7 +354,7 @@ fn run_recorded<E: sim::Environment + Scene>(
     )
 }
 
-/// Window of the running frequency estimate in recordings [s].
+/// Window of the running frequency estimate in recordings \[s\].
 const MEASURE_WINDOW_S: f64 = 5.0;
 
 /// Either task's report.

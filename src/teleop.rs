@@ -25,9 +25,9 @@ const HAND_DAMPING_N_S_M: f64 = 3.0;
 /// A validated teleoperation experiment.
 #[derive(Debug, Clone)]
 pub struct TeleopConfig {
-    /// Amplitude of the hand's scripted sideways motion in free motion [m].
+    /// Amplitude of the hand's scripted sideways motion in free motion \[m\].
     pub hand_amplitude_m: f64,
-    /// Hand force pressing the slave onto the wall [N].
+    /// Hand force pressing the slave onto the wall \[N\].
     pub press_force_n: f64,
     /// Seed of the simulation.
     pub seed: u64,
@@ -37,22 +37,22 @@ pub struct TeleopConfig {
 /// path, swings the master sideways and in and out.
 #[derive(Debug, Clone, Serialize)]
 pub struct FreeMotion {
-    /// Duration [s] (the first 0.5 s are not scored).
+    /// Duration \[s\] (the first 0.5 s are not scored).
     pub duration_s: f64,
-    /// Peak force of the hand on the master's tip [N].
+    /// Peak force of the hand on the master's tip \[N\].
     pub max_hand_force_n: f64,
-    /// `max |θ_m − θ_s|` per joint [rad].
+    /// `max |θ_m − θ_s|` per joint \[rad\].
     pub max_tracking_error_rad: [f64; 3],
-    /// Peak-to-peak excursion of the master per joint [rad].
+    /// Peak-to-peak excursion of the master per joint \[rad\].
     pub master_excursion_rad: [f64; 3],
 }
 
 /// Contact phase: the hand pushes the master forward; the slave presses a rigid wall.
 #[derive(Debug, Clone, Serialize)]
 pub struct WallContact {
-    /// Duration of the scored steady press [s].
+    /// Duration of the scored steady press \[s\].
     pub press_s: f64,
-    /// Mean normal contact force during the press [N].
+    /// Mean normal contact force during the press \[N\].
     pub mean_contact_force_n: f64,
     /// `max |J_sᵀ·F_contact|` per joint during the press [N·m].
     pub max_contact_torque_nm: [f64; 3],

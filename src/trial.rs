@@ -11,24 +11,24 @@ use crate::rigloop::SlaveLoop;
 /// The time series of a trial (1 kHz).
 #[derive(Debug, Clone, Default)]
 pub struct TrialLog {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time_s: Vec<f64>,
     /// Slave response per tick.
     pub slave: Vec<JointState>,
     /// Slave command per tick.
     pub command: Vec<JointState>,
-    /// Force of the environment on the tool [N] per tick.
+    /// Force of the environment on the tool \[N\] per tick.
     pub env_force_n: Vec<[f64; 3]>,
 }
 
 /// Summary of the slave's motion over a trial.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct MotionSummary {
-    /// FFT peak frequency of θ_s1 [Hz], after the first second.
+    /// FFT peak frequency of θ_s1 \[Hz\], after the first second.
     pub peak_freq_hz: Option<f64>,
     /// Peak |τ_res| per joint [N·m].
     pub peak_torque_nm: [f64; 3],
-    /// Half the peak-to-peak swing of θ_s1 after the first second [rad].
+    /// Half the peak-to-peak swing of θ_s1 after the first second \[rad\].
     pub theta1_amplitude_rad: f64,
 }
 
@@ -93,7 +93,7 @@ impl TrialLog {
     }
 }
 
-/// Time from a policy's observation to its answer reaching the controller [s].
+/// Time from a policy's observation to its answer reaching the controller \[s\].
 ///
 /// The paper's network predicts the master 20 ms ahead "considering the network
 /// calculation time"; its answer is then held for the 20 ms policy period, which delays

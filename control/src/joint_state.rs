@@ -5,7 +5,7 @@ pub const NUM_JOINTS: usize = 3;
 /// three joints — the paper's `θ`, `θ̇`, `τ`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct JointState {
-    /// Joint angles `θ` [rad].
+    /// Joint angles `θ` \[rad\].
     pub theta_rad: [f64; NUM_JOINTS],
     /// Joint angular velocities `θ̇` [rad/s] (pseudo-derivative of `θ` for responses).
     pub omega_rad_s: [f64; NUM_JOINTS],

@@ -91,7 +91,7 @@ pub struct ControllerParams {
     pub model: PlantModel,
     /// Gains and cut-offs.
     pub gains: Gains,
-    /// Control period `T` [s].
+    /// Control period `T` \[s\].
     pub period_s: f64,
     /// Motor torque limit per joint [N·m]: references are saturated at `±limit`.
     pub torque_limit_nm: [f64; NUM_JOINTS],

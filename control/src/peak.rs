@@ -1,6 +1,6 @@
 use rustfft::{num_complex::Complex, FftPlanner};
 
-/// Peak frequency [Hz] of a uniformly sampled signal: the paper's frequency label and
+/// Peak frequency \[Hz\] of a uniformly sampled signal: the paper's frequency label and
 /// frequency command (the FFT peak of `θ_s1`).
 ///
 /// The mean is removed, a Hann window applied, the signal zero-padded to at least four

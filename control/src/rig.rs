@@ -11,7 +11,7 @@ pub trait Rig {
     /// Why the rig could not read or actuate (a device fault, a lost connection).
     type Error: std::error::Error + Send + Sync + 'static;
 
-    /// Encoder angles `θ` [rad] of both arms, in the Touch's joint convention.
+    /// Encoder angles `θ` \[rad\] of both arms, in the Touch's joint convention.
     fn read_angles(&mut self) -> Result<Pair<[f64; NUM_JOINTS]>, Self::Error>;
 
     /// Applies motor torques [N·m] for one period and advances one tick.

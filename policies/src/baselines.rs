@@ -31,7 +31,7 @@ pub struct Replay {
     rate_hz: f64,
     /// Time scale: recording seconds per trial second.
     scale: f64,
-    /// Start and length of the looped part of the recording [s].
+    /// Start and length of the looped part of the recording \[s\].
     loop_start_s: f64,
     loop_len_s: f64,
     time_s: f64,

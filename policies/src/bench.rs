@@ -24,15 +24,15 @@ pub struct BatchTiming {
     pub window: usize,
     /// Timed repetitions (after one warm-up).
     pub reps: usize,
-    /// Forward pass [ms].
+    /// Forward pass \[ms\].
     pub forward_ms: f64,
-    /// Backward pass [ms].
+    /// Backward pass \[ms\].
     pub backward_ms: f64,
-    /// Adam update [ms].
+    /// Adam update \[ms\].
     pub update_ms: f64,
-    /// Whole mini-batch [ms].
+    /// Whole mini-batch \[ms\].
     pub total_ms: f64,
-    /// Fastest whole mini-batch [ms]: on a shared machine the least disturbed figure,
+    /// Fastest whole mini-batch \[ms\]: on a shared machine the least disturbed figure,
     /// the one to compare builds by.
     pub best_ms: f64,
     /// Training samples (window steps) per second.
@@ -109,16 +109,16 @@ pub fn training_batch(
     })
 }
 
-/// Latency of one 20 ms policy step [µs].
+/// Latency of one 20 ms policy step \[µs\].
 #[derive(Debug, Clone, Serialize)]
 pub struct StepTiming {
     /// Steps timed.
     pub steps: usize,
-    /// Median [µs].
+    /// Median \[µs\].
     pub p50_us: f64,
-    /// 99th percentile [µs].
+    /// 99th percentile \[µs\].
     pub p99_us: f64,
-    /// Worst [µs].
+    /// Worst \[µs\].
     pub max_us: f64,
 }
 

@@ -349,7 +349,7 @@ impl CnnLstm {
     }
 
     /// The training loss of one mini-batch, `mse(forward(x, true), y)`, with the head
-    /// and the loss fused into one op ([`crate::features::FusedHeadMse`]).
+    /// and the loss fused into one op (`features::FusedHeadMse`).
     pub fn training_loss(&self, x: &Tensor, y: &Tensor) -> candle_core::Result<Tensor> {
         let (b, t, d) = x.dims3()?;
         if d != INPUTS || y.dims() != [b, t, TARGETS] {

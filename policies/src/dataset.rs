@@ -84,13 +84,13 @@ pub struct EpisodeEntry {
     pub file: String,
     /// Rows (ticks).
     pub rows: usize,
-    /// Metronome (commanded) frequency [Hz].
+    /// Metronome (commanded) frequency \[Hz\].
     pub freq_cmd_hz: f64,
-    /// Paper height [m].
+    /// Paper height \[m\].
     pub height_m: f64,
     /// Seed of the simulation and the operator.
     pub seed: u64,
-    /// Frequency label: FFT peak of θ_s1 [Hz].
+    /// Frequency label: FFT peak of θ_s1 \[Hz\].
     pub label_freq_hz: f64,
     /// Anything else worth keeping per episode (metrics).
     #[serde(default)]
@@ -106,7 +106,7 @@ pub struct Manifest {
     pub format_version: u32,
     /// Version of the software that wrote it.
     pub software_version: String,
-    /// Sample rate of every column [Hz].
+    /// Sample rate of every column \[Hz\].
     pub sample_rate_hz: f64,
     /// Columns, in file order.
     pub schema: Vec<ColumnSpec>,

@@ -51,7 +51,7 @@ pub struct FusedFeatures {
 }
 
 struct Dims {
-    /// Leading dimensions of `x` (`[N]` or `[B, T]`), kept in the output's shape.
+    /// Leading dimensions of `x` (`\[N\]` or `[B, T]`), kept in the output's shape.
     lead: Vec<usize>,
     n: usize,
     c: usize,

@@ -29,7 +29,7 @@ use control::JointState;
 pub struct Observation {
     /// The slave's response `{θ, θ̇, τ_res}`.
     pub slave: JointState,
-    /// The frequency command [Hz] (the paper's FFT-peak label).
+    /// The frequency command \[Hz\] (the paper's FFT-peak label).
     pub freq_cmd_hz: f64,
 }
 
@@ -92,16 +92,16 @@ mod tests {
 /// different heights with different forces.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScriptedStroke {
-    /// Pose the stroke swings about [rad].
+    /// Pose the stroke swings about \[rad\].
     pub center_rad: [f64; 3],
-    /// Amplitude of joint 1 [rad].
+    /// Amplitude of joint 1 \[rad\].
     pub amplitude_rad: f64,
-    /// Stroke frequency [Hz].
+    /// Stroke frequency \[Hz\].
     pub freq_hz: f64,
     /// Torque the slave should exert on the environment [N·m] (its force command).
     pub press_torque_nm: [f64; 3],
     /// Time over which the script moves from where the slave starts to `center_rad`,
-    /// and the amplitude and the press ramp up from zero [s].
+    /// and the amplitude and the press ramp up from zero \[s\].
     pub ramp_s: f64,
     time_s: f64,
     start_rad: Option<[f64; 3]>,

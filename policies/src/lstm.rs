@@ -15,7 +15,7 @@
 //! Rows of the batch are independent, so the op splits the batch into fixed chunks of
 //! [`CHUNK_ROWS`] rows and runs them on scoped threads; each chunk's `∂L/∂W_hh` is summed
 //! in chunk order, so results do not depend on the number of threads. The per-step
-//! products use [`crate::kernel`], with the recurrent weights packed once per call; the
+//! products use `kernel`, with the recurrent weights packed once per call; the
 //! large products over all steps go through `matrixmultiply`'s strided `sgemm`.
 
 use std::sync::{Arc, Mutex};

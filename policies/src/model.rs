@@ -70,7 +70,7 @@ pub struct TrainingInfo {
     pub final_train_loss: f64,
     /// Validation loss at the end, if any was held out.
     pub final_val_loss: Option<f64>,
-    /// Wall time of training [s] (all sessions, when resumed).
+    /// Wall time of training \[s\] (all sessions, when resumed).
     pub wall_s: f64,
 }
 
@@ -120,7 +120,7 @@ fn member_prefix(i: usize) -> String {
 }
 
 impl ModelConfig {
-    /// The range of frequency commands seen in training [Hz] (the demonstrations' labels).
+    /// The range of frequency commands seen in training \[Hz\] (the demonstrations' labels).
     pub fn trained_freq_range_hz(&self) -> (f64, f64) {
         let i = INPUTS - 1;
         (self.input_norm.min[i] as f64, self.input_norm.max[i] as f64)

@@ -123,7 +123,7 @@ pub struct EpochStats {
     pub train_loss: f64,
     /// Validation loss (normalised MSE on the held-out tail), when held out.
     pub val_loss: Option<f64>,
-    /// Wall time since training started [s], earlier sessions included.
+    /// Wall time since training started \[s\], earlier sessions included.
     pub elapsed_s: f64,
 }
 

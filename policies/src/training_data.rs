@@ -89,9 +89,9 @@ pub enum TrainingDataError {
     /// A training window is longer than the shortest sequence.
     #[error("a window of {window} steps is longer than the shortest sequence ({shortest} steps at 50 Hz)")]
     WindowTooLong {
-        /// Requested window [steps].
+        /// Requested window \[steps\].
         window: usize,
-        /// Shortest sequence [steps].
+        /// Shortest sequence \[steps\].
         shortest: usize,
     },
 }

@@ -13,7 +13,7 @@ pub struct TouchArm {
     pub forearm: RigidBodyHandle,
     /// Lengths of the arm.
     pub geometry: Geometry,
-    /// Base position in the world [m].
+    /// Base position in the world \[m\].
     pub base_m: [f64; 3],
 }
 
@@ -45,14 +45,14 @@ impl TouchArm {
         (q, qd)
     }
 
-    /// True joint angles `θ` [rad] and velocities `θ̇` [rad/s] from one read of the
+    /// True joint angles `θ` \[rad\] and velocities `θ̇` [rad/s] from one read of the
     /// multibody.
     pub fn joint_state(&self, world: &PhysicsWorld) -> ([f64; 3], [f64; 3]) {
         let (q, qd) = self.q_and_qdot(world);
         (theta_from_q(&q), theta_from_q(&qd))
     }
 
-    /// True joint angles `θ` [rad] (Touch convention).
+    /// True joint angles `θ` \[rad\] (Touch convention).
     pub fn angles_rad(&self, world: &PhysicsWorld) -> [f64; 3] {
         theta_from_q(&self.q_and_qdot(world).0)
     }
@@ -124,7 +124,7 @@ impl TouchArm {
         mb.update_rigid_bodies(&mut world.bodies, false);
     }
 
-    /// World-frame pose of the tool point [m] (from the forearm body, for checks).
+    /// World-frame pose of the tool point \[m\] (from the forearm body, for checks).
     pub fn tool_position_world_m(&self, world: &PhysicsWorld) -> [f64; 3] {
         world.bodies.get(self.forearm).map_or([f64::NAN; 3], |rb| {
             let p = rb.position().transform_point(Vector::new(

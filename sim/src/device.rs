@@ -69,9 +69,9 @@ pub struct PhysicsParams {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LayoutParams {
-    /// Slave base position in the world [m].
+    /// Slave base position in the world \[m\].
     pub slave_base_m: [f64; 3],
-    /// Master base position in the world [m].
+    /// Master base position in the world \[m\].
     pub master_base_m: [f64; 3],
 }
 

@@ -4,18 +4,18 @@
 /// The slave's tool point, world frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ToolState {
-    /// Position of the tool point (eraser face, cucumber end) [m].
+    /// Position of the tool point (eraser face, cucumber end) \[m\].
     pub position_m: [f64; 3],
     /// Its velocity [m/s].
     pub velocity_m_s: [f64; 3],
-    /// Yaw of the arm [rad] (orients the tool's footprint).
+    /// Yaw of the arm \[rad\] (orients the tool's footprint).
     pub yaw_rad: f64,
 }
 
 /// A contact environment: turns the tool's state into the force the environment exerts
 /// on it, and advances its own state (wear, cuts) by one period.
 pub trait Environment {
-    /// The force [N] on the tool point (world frame) over the next `dt_s`.
+    /// The force \[N\] on the tool point (world frame) over the next `dt_s`.
     fn tool_force_n(&mut self, tool: &ToolState, dt_s: f64) -> [f64; 3];
 }
 
@@ -38,7 +38,7 @@ pub struct PenaltyContact {
 }
 
 impl PenaltyContact {
-    /// Normal force [N] (≥ 0) for a penetration `depth_m` (> 0 inside) growing at `depth_rate_m_s`.
+    /// Normal force \[N\] (≥ 0) for a penetration `depth_m` (> 0 inside) growing at `depth_rate_m_s`.
     pub fn normal_force_n(&self, depth_m: f64, depth_rate_m_s: f64) -> f64 {
         if depth_m <= 0.0 {
             return 0.0;
@@ -79,7 +79,7 @@ impl StribeckFriction {
             + self.viscous_coefficient_s_m * v
     }
 
-    /// Tangential friction force [N] for sliding velocity `v_m_s` (in the plane) under `normal_n`.
+    /// Tangential friction force \[N\] for sliding velocity `v_m_s` (in the plane) under `normal_n`.
     pub fn force_n(&self, v_m_s: [f64; 2], normal_n: f64) -> [f64; 2] {
         let speed = v_m_s[0].hypot(v_m_s[1]);
         if speed < 1e-12 || normal_n <= 0.0 {

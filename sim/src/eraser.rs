@@ -8,13 +8,13 @@ use crate::environment::{Environment, PenaltyContact, StribeckFriction, ToolStat
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EraseParams {
-    /// Paper surface above the desk [m].
+    /// Paper surface above the desk \[m\].
     pub paper_height_m: f64,
-    /// Half size of the paper plate [m]: radial (along the arm at θ1 = 0), tangential.
+    /// Half size of the paper plate \[m\]: radial (along the arm at θ1 = 0), tangential.
     pub plate_half_size_m: [f64; 2],
-    /// Eraser face beyond the stylus gimbal, along the forearm [m].
+    /// Eraser face beyond the stylus gimbal, along the forearm \[m\].
     pub eraser_length_m: f64,
-    /// Contact patch of the eraser [m]: radial × tangential.
+    /// Contact patch of the eraser \[m\]: radial × tangential.
     pub footprint_m: [f64; 2],
     /// Compression of the rubber against paper (or the desk).
     pub contact: PenaltyContact,
@@ -32,13 +32,13 @@ pub struct EraseParams {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LineParams {
-    /// Width of the graphite band [m].
+    /// Width of the graphite band \[m\].
     pub width_m: f64,
-    /// Upper-arm elevation of the demonstrations' nominal posture [rad]: the line is
+    /// Upper-arm elevation of the demonstrations' nominal posture \[rad\]: the line is
     /// drawn where the eraser touches the paper in that posture, so its radius follows
     /// the paper height.
     pub nominal_shoulder_rad: f64,
-    /// Side of a paper cell [m].
+    /// Side of a paper cell \[m\].
     pub cell_m: f64,
 }
 
@@ -50,7 +50,7 @@ pub struct LineParams {
 pub struct WearParams {
     /// `k` [1/(Pa·m)].
     pub coefficient_per_pa_m: f64,
-    /// `p_th`: pressure below which nothing is removed [Pa].
+    /// `p_th`: pressure below which nothing is removed \[Pa\].
     pub threshold_pressure_pa: f64,
     /// A cell counts as erased once `g` falls below this level [-].
     pub erased_below: f64,
@@ -60,7 +60,7 @@ pub struct WearParams {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorkingAreaParams {
-    /// Half angle of the working area about the stroke centre θ1 = 0 [rad].
+    /// Half angle of the working area about the stroke centre θ1 = 0 \[rad\].
     pub half_angle_rad: f64,
     /// Success needs more than this fraction of the area erased [-].
     pub success_erased_fraction: f64,
@@ -69,11 +69,11 @@ pub struct WorkingAreaParams {
 /// Lengths of the arm that place the line and the plate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmReach {
-    /// Shoulder height above the desk [m].
+    /// Shoulder height above the desk \[m\].
     pub shoulder_height_m: f64,
-    /// Shoulder to elbow [m].
+    /// Shoulder to elbow \[m\].
     pub upper_arm_m: f64,
-    /// Elbow to the eraser face [m].
+    /// Elbow to the eraser face \[m\].
     pub tool_m: f64,
 }
 
@@ -105,9 +105,9 @@ pub struct EraseMetrics {
     pub erased_fraction: f64,
     /// The eraser's centre left the paper plate at some time.
     pub left_work_area: bool,
-    /// Peak normal force [N].
+    /// Peak normal force \[N\].
     pub peak_normal_force_n: f64,
-    /// Mean normal force while in contact [N].
+    /// Mean normal force while in contact \[N\].
     pub mean_normal_force_n: f64,
     /// Fraction of the time in contact with paper or desk [-].
     pub contact_fraction: f64,
@@ -196,7 +196,7 @@ impl Eraser {
         &self.params
     }
 
-    /// Radius of the pencil line about the yaw axis [m].
+    /// Radius of the pencil line about the yaw axis \[m\].
     pub fn line_radius_m(&self) -> f64 {
         self.line_radius_m
     }
@@ -216,7 +216,7 @@ impl Eraser {
         }
     }
 
-    /// Normal force of the last tick [N].
+    /// Normal force of the last tick \[N\].
     pub fn normal_force_n(&self) -> f64 {
         self.last_normal_force_n
     }

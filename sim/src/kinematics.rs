@@ -8,15 +8,15 @@
 /// Lengths that place the tool point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometry {
-    /// Height of the shoulder (joints 1–2 intersection) above the arm's base [m].
+    /// Height of the shoulder (joints 1–2 intersection) above the arm's base \[m\].
     pub shoulder_height_m: f64,
-    /// Shoulder to elbow [m].
+    /// Shoulder to elbow \[m\].
     pub upper_arm_m: f64,
-    /// Elbow to the tool point along the forearm [m].
+    /// Elbow to the tool point along the forearm \[m\].
     pub tool_m: f64,
 }
 
-/// Tool-point position in the arm's base frame [m].
+/// Tool-point position in the arm's base frame \[m\].
 pub fn tool_position_m(g: &Geometry, theta_rad: &[f64; 3]) -> [f64; 3] {
     let [t1, t2, t3] = *theta_rad;
     let reach = g.upper_arm_m * t2.cos() + g.tool_m * t3.sin();
@@ -41,7 +41,7 @@ pub fn tool_jacobian(g: &Geometry, theta_rad: &[f64; 3]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Joint torques [N·m] equivalent to a force `force_n` [N] at the tool point: `Jᵀ·F`.
+/// Joint torques [N·m] equivalent to a force `force_n` \[N\] at the tool point: `Jᵀ·F`.
 pub fn joint_torque_from_tool_force(
     g: &Geometry,
     theta_rad: &[f64; 3],

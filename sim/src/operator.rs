@@ -49,35 +49,35 @@ pub struct OperatorParams {
     pub hand_stiffness_n_m: f64,
     /// Hand damping [N·s/m].
     pub hand_damping_n_s_m: f64,
-    /// Reaction delay on what is seen and felt [s].
+    /// Reaction delay on what is seen and felt \[s\].
     pub reaction_delay_s: f64,
     /// Cycle-to-cycle timing variability (coefficient of variation of the period) [-].
     pub timing_cv: f64,
     /// Fraction of the asynchrony to the metronome corrected per cycle [-].
     pub phase_correction_per_cycle: f64,
-    /// Fastest stroke rhythm the hand can produce [Hz].
+    /// Fastest stroke rhythm the hand can produce \[Hz\].
     pub max_rhythm_hz: f64,
-    /// Below this rhythm, timing variability grows [Hz].
+    /// Below this rhythm, timing variability grows \[Hz\].
     pub steady_rhythm_min_hz: f64,
-    /// Where the slave's eraser should turn, beyond the working area's limits [rad].
+    /// Where the slave's eraser should turn, beyond the working area's limits \[rad\].
     pub target_turn_margin_rad: f64,
     /// Fraction of the swing error corrected per stroke [-].
     pub swing_gain: f64,
     /// Fraction of the radial error corrected per stroke [-].
     pub radial_gain: f64,
-    /// Initial downward push [N].
+    /// Initial downward push \[N\].
     pub initial_press_n: f64,
-    /// Press range [N].
+    /// Press range \[N\].
     pub press_range_n: [f64; 2],
-    /// Press change per stroke when behind or ahead of the intended erasure [N].
+    /// Press change per stroke when behind or ahead of the intended erasure \[N\].
     pub press_step_n: f64,
-    /// The person means to have the working area erased after this long [s].
+    /// The person means to have the working area erased after this long \[s\].
     pub intended_erase_time_s: f64,
-    /// Standard deviation of the hand's positional tremor/noise [m], drawn afresh for
+    /// Standard deviation of the hand's positional tremor/noise \[m\], drawn afresh for
     /// every stroke (execution noise: it does not accumulate).
     pub hand_noise_m: f64,
     /// Standard deviation of the per-stroke change of where the person aims the stroke
-    /// radially [m] (planning noise: it accumulates as a random walk until the radial
+    /// radially \[m\] (planning noise: it accumulates as a random walk until the radial
     /// correction notices the eraser off the line).
     #[serde(default)]
     pub aim_drift_m: f64,
@@ -109,7 +109,7 @@ impl PerceivedProgress {
     }
 }
 
-/// The person first settles the eraser on the paper, then strokes [s].
+/// The person first settles the eraser on the paper, then strokes \[s\].
 const SETTLE_S: f64 = 1.0;
 
 /// A person does not swing wider than this many times the intended turn [-].
@@ -173,17 +173,17 @@ impl Operator {
         }
     }
 
-    /// The hand's force on the stylus this tick [N] (world frame).
+    /// The hand's force on the stylus this tick \[N\] (world frame).
     pub fn hand_force_n(&self) -> [f64; 3] {
         self.hand_force_n
     }
 
-    /// The current downward push [N].
+    /// The current downward push \[N\].
     pub fn press_n(&self) -> f64 {
         self.press_n
     }
 
-    /// The hand's current swing about the master's yaw axis [rad].
+    /// The hand's current swing about the master's yaw axis \[rad\].
     pub fn swing_rad(&self) -> f64 {
         self.swing_rad
     }

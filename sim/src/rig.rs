@@ -13,13 +13,13 @@ use crate::{
 /// A rigid, frictionless wall for the slave's tool: the half-space `n·p ≥ d` is solid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wall {
-    /// A point on the wall's surface, world frame [m].
+    /// A point on the wall's surface, world frame \[m\].
     pub point_m: [f64; 3],
     /// Outward unit normal (pointing at the slave) [-].
     pub normal: [f64; 3],
 }
 
-/// Radius of the ball collider at the slave's tool point [m] (a stylus tip).
+/// Radius of the ball collider at the slave's tool point \[m\] (a stylus tip).
 const TOOL_RADIUS_M: f64 = 0.005;
 
 /// Both Touch arms in one Rapier world, stepped at 1 kHz: the simulation backend of
@@ -162,7 +162,7 @@ impl SimRig {
     }
 
     /// Puts the slave's tool in a contact environment: `tool_m` is the distance from
-    /// the elbow to the tool point (eraser face, cucumber end) [m].
+    /// the elbow to the tool point (eraser face, cucumber end) \[m\].
     pub fn with_environment<E: Environment>(self, env: E, tool_m: f64) -> SimRig<E> {
         let mut arms = self.arms;
         arms.slave.geometry.tool_m = tool_m;
@@ -193,7 +193,7 @@ impl<E: Environment> SimRig<E> {
         &mut self.env
     }
 
-    /// Force [N] the environment exerted on the slave's tool during the last tick
+    /// Force \[N\] the environment exerted on the slave's tool during the last tick
     /// (slave base frame).
     pub fn env_force_n(&self) -> [f64; 3] {
         self.env_force_n
@@ -226,12 +226,12 @@ impl<E: Environment> SimRig<E> {
         self.tick
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time_s(&self) -> f64 {
         self.tick as f64 * control::CONTROL_PERIOD_S
     }
 
-    /// True joint angles [rad] (not quantised), for evaluation only.
+    /// True joint angles \[rad\] (not quantised), for evaluation only.
     pub fn true_angles_rad(&self) -> Pair<[f64; 3]> {
         Pair {
             master: self.arms.master.angles_rad(&self.world),
@@ -252,7 +252,7 @@ impl<E: Environment> SimRig<E> {
         self.applied_torque_nm
     }
 
-    /// Sets the force [N] a hand applies at the master's tool point (world frame), held
+    /// Sets the force \[N\] a hand applies at the master's tool point (world frame), held
     /// until changed.
     pub fn set_hand_force_n(&mut self, force_n: [f64; 3]) {
         self.hand_force_n = force_n;
@@ -303,7 +303,7 @@ impl<E: Environment> SimRig<E> {
         }
     }
 
-    /// Contact force [N] the environment exerts on the slave's tool during the last
+    /// Contact force \[N\] the environment exerts on the slave's tool during the last
     /// step (world frame); zero without contact.
     pub fn tool_contact_force_n(&self) -> [f64; 3] {
         let Some(tool) = self.tool_collider else {
@@ -437,7 +437,7 @@ fn tool_state(geometry: &Geometry, theta: &[f64; 3], omega: &[f64; 3]) -> ToolSt
     }
 }
 
-/// One encoder count [rad]; 0 for an ideal encoder.
+/// One encoder count \[rad\]; 0 for an ideal encoder.
 fn encoder_count_rad(counts_per_rev: u32) -> f64 {
     if counts_per_rev == 0 {
         0.0

@@ -16,18 +16,18 @@ use crate::{
 pub enum Scenario {
     /// Erase a pencil line (paper §III-A, IV-C).
     Erase {
-        /// Trial length [s].
+        /// Trial length \[s\].
         duration_s: f64,
-        /// Frequency command [Hz].
+        /// Frequency command \[Hz\].
         freq_hz: f64,
         /// The environment.
         erase: EraseParams,
     },
     /// Slice a cucumber (paper §IV-E).
     Slice {
-        /// Trial length [s].
+        /// Trial length \[s\].
         duration_s: f64,
-        /// Frequency command [Hz].
+        /// Frequency command \[Hz\].
         freq_hz: f64,
         /// The environment.
         slice: SliceParams,
@@ -59,11 +59,11 @@ struct SliceFile {
     slice: SliceParams,
 }
 
-/// Heights of the paper surface the arm reaches with the eraser [m] (documented range:
+/// Heights of the paper surface the arm reaches with the eraser \[m\] (documented range:
 /// the paper's 3.5–7.6 cm with margin on both sides).
 pub const PAPER_HEIGHT_RANGE_M: (f64, f64) = (0.02, 0.09);
 
-/// Highest frequency command accepted [Hz]: a little above the paper's 2.69 Hz
+/// Highest frequency command accepted \[Hz\]: a little above the paper's 2.69 Hz
 /// extrapolation command, beyond which the arm cannot follow at any amplitude of use.
 pub const MAX_FREQ_HZ: f64 = 3.0;
 
@@ -114,28 +114,28 @@ impl Scenario {
         }
     }
 
-    /// Trial length [s].
+    /// Trial length \[s\].
     pub fn duration_s(&self) -> f64 {
         match self {
             Self::Erase { duration_s, .. } | Self::Slice { duration_s, .. } => *duration_s,
         }
     }
 
-    /// Frequency command [Hz].
+    /// Frequency command \[Hz\].
     pub fn freq_hz(&self) -> f64 {
         match self {
             Self::Erase { freq_hz, .. } | Self::Slice { freq_hz, .. } => *freq_hz,
         }
     }
 
-    /// Overrides the trial length [s].
+    /// Overrides the trial length \[s\].
     pub fn set_duration_s(&mut self, value: f64) {
         match self {
             Self::Erase { duration_s, .. } | Self::Slice { duration_s, .. } => *duration_s = value,
         }
     }
 
-    /// Overrides the frequency command [Hz].
+    /// Overrides the frequency command \[Hz\].
     pub fn set_freq_hz(&mut self, value: f64) {
         match self {
             Self::Erase { freq_hz, .. } | Self::Slice { freq_hz, .. } => *freq_hz = value,
@@ -451,11 +451,11 @@ pub struct CollectPlan {
     pub task: String,
     /// The erasing scenario the demonstrations run in, relative to this file.
     pub base: std::path::PathBuf,
-    /// Length of each episode [s].
+    /// Length of each episode \[s\].
     pub duration_s: f64,
-    /// Metronome frequencies [Hz].
+    /// Metronome frequencies \[Hz\].
     pub freqs_hz: Vec<f64>,
-    /// Paper heights [m].
+    /// Paper heights \[m\].
     pub heights_m: Vec<f64>,
     /// Seed of the first episode; episode `i` uses `seed + i`.
     pub seed: u64,

@@ -19,19 +19,19 @@ use crate::environment::{Environment, PenaltyContact, StribeckFriction, ToolStat
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SliceParams {
-    /// Slicer surface above the desk [m].
+    /// Slicer surface above the desk \[m\].
     pub surface_height_m: f64,
-    /// Tangential position of the blade edge in the arm's base frame [m].
+    /// Tangential position of the blade edge in the arm's base frame \[m\].
     pub blade_y_m: f64,
-    /// Half size of the slicer surface [m]: radial, tangential (centred under the stroke).
+    /// Half size of the slicer surface \[m\]: radial, tangential (centred under the stroke).
     pub surface_half_size_m: [f64; 2],
-    /// Upper-arm elevation of the nominal posture [rad]: places the surface under the stroke.
+    /// Upper-arm elevation of the nominal posture \[rad\]: places the surface under the stroke.
     pub nominal_shoulder_rad: f64,
-    /// Cucumber radius [m].
+    /// Cucumber radius \[m\].
     pub cucumber_radius_m: f64,
-    /// Cucumber end beyond the stylus gimbal, along the forearm [m].
+    /// Cucumber end beyond the stylus gimbal, along the forearm \[m\].
     pub cucumber_length_m: f64,
-    /// Slice thickness [m]: the cucumber shortens by this much per slice.
+    /// Slice thickness \[m\]: the cucumber shortens by this much per slice.
     pub slice_thickness_m: f64,
     /// Fracture energy of cucumber flesh under a sharp blade `G_c` [J/m²].
     pub fracture_energy_j_m2: f64,
@@ -64,16 +64,16 @@ pub struct SliceMetrics {
     pub slices: u32,
     /// Cuts that started and were abandoned (the stroke stopped or reversed in the cucumber).
     pub stalls: u32,
-    /// Peak force on the blade [N].
+    /// Peak force on the blade \[N\].
     pub peak_blade_force_n: f64,
-    /// Peak normal force on the slicer surface [N].
+    /// Peak normal force on the slicer surface \[N\].
     pub peak_normal_force_n: f64,
     /// Continuous slicing: enough slices and few stalls.
     pub success: bool,
 }
 
 /// A cut starts only if the cucumber meets the edge sliding along the surface: its
-/// leading edge at most this far past the edge when it first touches [m]. (One tick at
+/// leading edge at most this far past the edge when it first touches \[m\]. (One tick at
 /// 1 m/s moves 1 mm.)
 const ENTRY_WINDOW_M: f64 = 0.003;
 
@@ -93,11 +93,11 @@ enum BladePhase {
 pub struct Slicer {
     params: SliceParams,
     surface_center_m: [f64; 2],
-    /// Cut depth `u` of the current slice [m]; 0 when not cutting.
+    /// Cut depth `u` of the current slice \[m\]; 0 when not cutting.
     cut_depth_m: f64,
     /// Where the cucumber is relative to the blade.
     phase: BladePhase,
-    /// The cucumber has been shortened by this much [m].
+    /// The cucumber has been shortened by this much \[m\].
     consumed_m: f64,
     slices: u32,
     stalls: u32,
@@ -138,12 +138,12 @@ impl Slicer {
         &self.params
     }
 
-    /// Force the blade exerts on the cucumber this tick [N] (along −y).
+    /// Force the blade exerts on the cucumber this tick \[N\] (along −y).
     pub fn blade_force_n(&self) -> f64 {
         self.blade_force_n
     }
 
-    /// Critical cutting force at cut depth `u` [N]: `G_c·c(u)`.
+    /// Critical cutting force at cut depth `u` \[N\]: `G_c·c(u)`.
     pub fn critical_force_n(&self, cut_depth_m: f64) -> f64 {
         let r = self.params.cucumber_radius_m;
         let u = cut_depth_m.clamp(0.0, 2.0 * r);

@@ -5,11 +5,11 @@ use control::Pair;
 
 use crate::{ArmReach, DeviceParams, EraseParams, Eraser, SimError, SimRig, SliceParams, Slicer};
 
-/// Height above the surface at which a trial starts [m]: the robot finds the paper by
+/// Height above the surface at which a trial starts \[m\]: the robot finds the paper by
 /// moving down to it (it is never told the height).
 pub const START_CLEARANCE_M: f64 = 0.01;
 
-/// Length of the stylus from the elbow to the gimbal [m] (the tools mount beyond it).
+/// Length of the stylus from the elbow to the gimbal \[m\] (the tools mount beyond it).
 pub const GIMBAL_M: f64 = 0.133;
 
 /// The pose `(0, θ2, θ3)` that puts a tool of `reach` at `height_m` with the upper arm at

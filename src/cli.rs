@@ -307,7 +307,8 @@ struct TaskArgs {
     #[arg(long)]
     duration_s: Option<f64>,
     /// What replaces the master: `nn` (the shipped model), a model directory,
-    /// `motion-copy` or `slave-replay` (the 1.22 Hz, 5.6 cm demonstration time-rescaled),
+    /// `motion-copy` or `slave-replay` (the shipped model's 1.22 Hz, 5.6 cm demonstration
+    /// time-rescaled),
     /// or `scripted` (a blind sine stroke with a constant press).
     #[arg(long, default_value = "nn")]
     policy: String,

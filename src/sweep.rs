@@ -392,6 +392,17 @@ const GRID_FILE: &str = "sweep.json";
 /// One row per trial.
 pub const RESULTS_FILE: &str = "results.csv";
 
+/// What the grid's drivers share: the baselines replay a demonstration of the dataset
+/// the grid's first learned model learned from (the shipped model's when it has none).
+pub fn driver_cache(grid: &SweepGrid) -> anyhow::Result<DriverCache> {
+    let policies = grid
+        .methods
+        .iter()
+        .map(|m| m.parse::<PolicyChoice>())
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(DriverCache::for_policies(&policies))
+}
+
 /// Runs the grid's trials (of `shard`, if given) on `jobs` threads into `out`:
 /// `results.csv` and `sweep.json`; the caller writes the summary and report.
 pub fn run(
@@ -427,7 +438,7 @@ pub fn run(
         "sweep {bar:30} {pos}/{len} trials  {msg}  {elapsed_precise} (eta {eta})",
         progress,
     );
-    let cache = DriverCache::default();
+    let cache = driver_cache(grid)?;
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel();
     let mut rows: Vec<TrialRow> = Vec::with_capacity(specs.len());

@@ -10,7 +10,7 @@ use sim::DeviceParams;
 
 use crate::plot::{self, Series};
 use crate::sweep::{self, Rate, SweepGrid, TrialRow, TrialSpec};
-use crate::task::{DriverCache, PolicyChoice};
+use crate::task::PolicyChoice;
 
 /// Frequency reproduction of one method at one command (mean over trials).
 #[derive(Debug, Clone, Serialize)]
@@ -436,7 +436,7 @@ fn traces(
     out: &Path,
 ) -> anyhow::Result<String> {
     let base = sweep::base_scenario(grid)?;
-    let cache = DriverCache::default();
+    let cache = sweep::driver_cache(grid)?;
     let (lo, hi) = summary.demo_range_hz;
     let in_range: Vec<f64> = grid
         .freqs_hz

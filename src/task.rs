@@ -25,7 +25,8 @@ pub fn default_model_dir() -> PathBuf {
 pub enum PolicyChoice {
     /// The learned CNN-LSTM in this model directory.
     Nn(PathBuf),
-    /// Motion copying: the 1.22 Hz, 5.6 cm demonstration's master, time-rescaled.
+    /// Motion copying: the 1.22 Hz, 5.6 cm demonstration's master, time-rescaled (of the
+    /// demonstrations the compared model learned from: [`DriverCache`]).
     MotionCopy,
     /// Slave replay: the same demonstration's slave responses, time-rescaled.
     SlaveReplay,
@@ -83,21 +84,55 @@ pub struct Demo {
     pub label_freq_hz: f64,
 }
 
-/// Records the baselines' demonstration: the default collection plan's 1.22 Hz, 5.6 cm
-/// episode (same operator and seed as in `simbench collect`), by simulation.
-pub fn baseline_demo(device: &DeviceParams) -> anyhow::Result<Demo> {
-    let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml"))?;
-    let erase = plan
-        .erase
-        .clone()
-        .context("the collection plan's erase scenario was not loaded")?;
+/// Records the baselines' demonstration, by simulation: the 1.22 Hz, 5.6 cm episode of
+/// the demonstrations `model` learned from (same plan, operator, environment and seed
+/// as when they were collected, from its config's `dataset.scenario`). A model whose
+/// config does not record them (trained before simbench did) gets the default plan's,
+/// `scenarios/collect.toml`, with a note on stderr.
+pub fn baseline_demo(device: &DeviceParams, model: &Path) -> anyhow::Result<Demo> {
+    let config = policies::model::load_config(model)
+        .with_context(|| format!("reading the model in {}", model.display()))?;
+    let (plan, erase) = match &config.dataset.scenario {
+        Some(scenario) => {
+            let bad = |what: &str, e: serde_json::Error| {
+                anyhow::anyhow!(
+                    "{}: dataset.scenario.{what} is not a collection {what}: {e}",
+                    model.join(policies::model::CONFIG_FILE).display()
+                )
+            };
+            let plan: sim::CollectPlan =
+                serde_json::from_value(scenario["plan"].clone()).map_err(|e| bad("plan", e))?;
+            let erase: sim::EraseParams =
+                serde_json::from_value(scenario["erase"].clone()).map_err(|e| bad("erase", e))?;
+            plan.validate()?;
+            (plan, erase)
+        }
+        None => {
+            eprintln!(
+                "note: {} does not record its demonstrations; the baselines replay scenarios/collect.toml's",
+                model.display()
+            );
+            let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml"))?;
+            let erase = plan
+                .erase
+                .clone()
+                .context("the collection plan's erase scenario was not loaded")?;
+            (plan, erase)
+        }
+    };
     let spec = crate::collect::episodes(&plan)
         .into_iter()
         .find(|e| {
             (e.freq_hz - BASELINE_DEMO_FREQ_HZ).abs() < 1e-9
                 && (e.height_m - BASELINE_DEMO_HEIGHT_M).abs() < 1e-9
         })
-        .context("scenarios/collect.toml has no 1.22 Hz, 5.6 cm demonstration")?;
+        .with_context(|| {
+            format!(
+                "the demonstrations of {} hold no {BASELINE_DEMO_FREQ_HZ} Hz, {} cm episode for the baselines",
+                model.display(),
+                BASELINE_DEMO_HEIGHT_M * 100.0
+            )
+        })?;
     let (ep, entry) = crate::collect::demonstrate(device, &erase, &plan.operator, spec, None)?;
     Ok(Demo {
         master: crate::collect::arm_states(&ep, "master")?,
@@ -107,17 +142,47 @@ pub fn baseline_demo(device: &DeviceParams) -> anyhow::Result<Demo> {
 }
 
 /// What building a driver may need, made once and shared by every trial of a sweep.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct DriverCache {
+    /// The model whose demonstrations the baselines replay.
+    reference_model: PathBuf,
     demo: std::sync::OnceLock<Demo>,
 }
 
+impl Default for DriverCache {
+    /// The baselines replay the shipped model's demonstrations.
+    fn default() -> Self {
+        Self::replaying_demonstrations_of(default_model_dir())
+    }
+}
+
 impl DriverCache {
+    /// The baselines replay a demonstration of the dataset `model` learned from.
+    pub fn replaying_demonstrations_of(model: PathBuf) -> Self {
+        Self {
+            reference_model: model,
+            demo: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// For a comparison of `policies`: the baselines replay the demonstrations of the
+    /// first learned model among them (the shipped model's when there is none), so that
+    /// motion copying and the network learn from the same person.
+    pub fn for_policies<'a>(policies: impl IntoIterator<Item = &'a PolicyChoice>) -> Self {
+        policies
+            .into_iter()
+            .find_map(|p| match p {
+                PolicyChoice::Nn(dir) => Some(Self::replaying_demonstrations_of(dir.clone())),
+                _ => None,
+            })
+            .unwrap_or_default()
+    }
+
     fn demo(&self, device: &DeviceParams) -> anyhow::Result<&Demo> {
         if let Some(d) = self.demo.get() {
             return Ok(d);
         }
-        let d = baseline_demo(device)?;
+        let d = baseline_demo(device, &self.reference_model)?;
         Ok(self.demo.get_or_init(|| d))
     }
 }

@@ -168,3 +168,86 @@ fn a_short_sweep_of_a_model_directory_reports_its_findings() {
     );
     assert!(out.join("traces_theta_s1_motion-copy.png").is_file());
 }
+
+#[test]
+fn motion_copying_replays_the_demonstrations_of_the_model_it_is_compared_with() {
+    let dir = temp_dir("sweep-demos");
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/model");
+    // the shipped model, but learned from another person: one who presses for how
+    // pale the line looks (its config records that person's plan)
+    let other = dir.join("other-model");
+    std::fs::create_dir_all(&other).expect("mkdir");
+    std::fs::copy(
+        shipped.join("model.safetensors"),
+        other.join("model.safetensors"),
+    )
+    .expect("weights");
+    let mut config: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shipped.join("config.json")).expect("config"),
+    )
+    .expect("json");
+    config["dataset"]["scenario"]["plan"]["operator"]["perceived_progress"] = "faded-line".into();
+    std::fs::write(other.join("config.json"), config.to_string()).expect("write");
+    let grid = dir.join("g.toml");
+    std::fs::write(&grid, "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6]\ntrials = 1\nseed = 0\nduration_s = 6.0\n").expect("write");
+    let copying_with = |model: &std::path::Path, name: &str| {
+        let out = dir.join(name);
+        let o = simbench(&[
+            "sweep",
+            "--grid",
+            grid.to_str().expect("utf8"),
+            "--methods",
+            &format!("{},motion-copy", model.display()),
+            "--out",
+            out.to_str().expect("utf8"),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let csv = std::fs::read_to_string(out.join("results.csv")).expect("results");
+        let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
+        let col = header
+            .iter()
+            .position(|h| *h == "mean_normal_force_n")
+            .expect("force column");
+        let row = csv
+            .lines()
+            .find(|l| l.contains(",motion-copy,"))
+            .expect("motion-copy row");
+        row.split(',')
+            .nth(col)
+            .expect("force")
+            .parse::<f64>()
+            .expect("f64")
+    };
+    let (with_shipped, with_other) = (copying_with(&shipped, "a"), copying_with(&other, "b"));
+    // the two people press differently at 1.22 Hz, and so do their replays (0.50 N
+    // against 0.35 N in the first 6 s)
+    assert!(
+        with_shipped > with_other + 0.05,
+        "motion copying pressed {with_shipped} N with the shipped model's demonstrations, {with_other} N with the other's"
+    );
+
+    // a config whose recorded plan is corrupt is refused in one line
+    config["dataset"]["scenario"]["plan"]["freqs_hz"] = "fast".into();
+    std::fs::write(other.join("config.json"), config.to_string()).expect("write");
+    let o = simbench(&[
+        "sweep",
+        "--grid",
+        grid.to_str().expect("utf8"),
+        "--methods",
+        "motion-copy",
+        "--out",
+        dir.join("c").to_str().expect("utf8"),
+    ]);
+    // (motion copying alone replays the shipped model's demonstrations: still fine)
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = simbench(&[
+        "sweep",
+        "--grid",
+        grid.to_str().expect("utf8"),
+        "--methods",
+        &format!("{},motion-copy", other.display()),
+        "--out",
+        dir.join("d").to_str().expect("utf8"),
+    ]);
+    assert_clean_error(&o, "dataset.scenario.plan");
+}

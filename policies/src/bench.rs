@@ -146,6 +146,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, St
             fingerprint: String::new(),
             episodes: 0,
             sequences: 0,
+            scenario: None,
         },
         training: model::TrainingInfo {
             epochs: 0,

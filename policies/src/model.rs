@@ -43,6 +43,12 @@ pub struct DatasetInfo {
     pub episodes: usize,
     /// 50 Hz sequences after augmentation.
     pub sequences: usize,
+    /// How the demonstrations were made: the dataset manifest's `scenario` (the
+    /// collection plan, the environment, the device), so that the baselines can replay
+    /// a demonstration of the same person without the dataset at hand. Absent in
+    /// models trained before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<serde_json::Value>,
 }
 
 /// How a model was trained.

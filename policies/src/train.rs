@@ -562,6 +562,7 @@ pub fn train(
         fingerprint: fingerprint.clone(),
         episodes: manifest.episodes.len(),
         sequences: seqs.len(),
+        scenario: Some(manifest.scenario.clone()),
     };
     let model_config = |epochs: usize, last: (f64, Option<f64>), wall_s: f64| ModelConfig {
         format: model::MODEL_FORMAT.into(),

@@ -1,6 +1,10 @@
 //! Command-line arguments (close to the flags) and their conversion into validated
 //! configurations (close to the experiments).
 
+// clap prints these doc comments as `--help` verbatim, so their unit brackets (`[Hz]`)
+// stay unescaped here, although rustdoc takes them for links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
@@ -12,11 +16,11 @@ use crate::{
 };
 
 /// Pose of the slave at the centre of the erasing stroke on paper 5.6 cm above the
-/// desk \[rad\] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
+/// desk [rad] (eraser tip 0.153 m from the elbow, 0.236 m from the yaw axis): the pose
 /// around which the Bode response is measured.
 pub const TASK_POSE_RAD: [f64; 3] = [0.0, 0.2, 0.76];
 
-/// Amplitude of joint 1 in the erasing strokes \[rad\] (an arc of ±5.9 cm at the
+/// Amplitude of joint 1 in the erasing strokes [rad] (an arc of ±5.9 cm at the
 /// eraser's 0.236 m reach): the amplitude at which the bandwidth is quoted.
 pub const STROKE_AMPLITUDE_RAD: f64 = 0.25;
 
@@ -211,10 +215,10 @@ struct TrainArgs {
 struct ReplayArgs {
     #[command(flatten)]
     rec: RecordArgs,
-    /// Demonstration frequency \[Hz\].
+    /// Demonstration frequency [Hz].
     #[arg(long, visible_alias = "freq-hz", default_value_t = 2.17)]
     freq: f64,
-    /// Paper height \[cm\].
+    /// Paper height [cm].
     #[arg(long, default_value_t = 5.6)]
     height: f64,
     /// Collection plan whose operator and environment are used.
@@ -244,7 +248,7 @@ enum PlotCommand {
 struct PlotDatasetArgs {
     /// Dataset directory (from `simbench collect`).
     dir: PathBuf,
-    /// Paper height to plot \[cm\].
+    /// Paper height to plot [cm].
     #[arg(long, default_value_t = 5.6)]
     height: f64,
     /// Directory for the figures. Default: DIR/plots.
@@ -269,13 +273,13 @@ struct CollectArgs {
     /// Overwrite an existing dataset in --out.
     #[arg(long)]
     force: bool,
-    /// Metronome frequencies \[Hz\], comma-separated; override the plan.
+    /// Metronome frequencies [Hz], comma-separated; override the plan.
     #[arg(long, value_delimiter = ',')]
     freqs: Option<Vec<f64>>,
-    /// Paper heights \[cm\], comma-separated; override the plan.
+    /// Paper heights [cm], comma-separated; override the plan.
     #[arg(long, value_delimiter = ',')]
     heights: Option<Vec<f64>>,
-    /// Episode length \[s\]; overrides the plan.
+    /// Episode length [s]; overrides the plan.
     #[arg(long)]
     duration_s: Option<f64>,
     /// Seed of the first episode; overrides the plan.
@@ -297,13 +301,13 @@ struct TaskArgs {
     /// Scenario file. Default: scenarios/erase.toml or scenarios/slice.toml.
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Height of the paper (erase) or slicer surface (slice) above the desk \[cm\]; overrides the scenario.
+    /// Height of the paper (erase) or slicer surface (slice) above the desk [cm]; overrides the scenario.
     #[arg(long, visible_alias = "height-cm")]
     height: Option<f64>,
-    /// Frequency command \[Hz\]; overrides the scenario.
+    /// Frequency command [Hz]; overrides the scenario.
     #[arg(long, visible_alias = "freq-hz")]
     freq: Option<f64>,
-    /// Trial length \[s\]; overrides the scenario.
+    /// Trial length [s]; overrides the scenario.
     #[arg(long)]
     duration_s: Option<f64>,
     /// What replaces the master: `nn` (the shipped model), a model directory,
@@ -312,10 +316,10 @@ struct TaskArgs {
     /// or `scripted` (a blind sine stroke with a constant press).
     #[arg(long, default_value = "nn")]
     policy: String,
-    /// Amplitude of the scripted stroke's joint 1 \[rad\].
+    /// Amplitude of the scripted stroke's joint 1 [rad].
     #[arg(long, default_value_t = STROKE_AMPLITUDE_RAD)]
     script_amplitude_rad: f64,
-    /// Downward force the scripted stroke commands \[N\].
+    /// Downward force the scripted stroke commands [N].
     #[arg(long, default_value_t = 0.5)]
     script_press_n: f64,
     /// Seed of the simulation.
@@ -344,19 +348,19 @@ struct BodeArgs {
     /// Joint to excite: 1 (base yaw), 2 (shoulder) or 3 (elbow).
     #[arg(long, default_value_t = 1)]
     joint: i64,
-    /// Amplitude of the commanded sine \[rad\]. Default: the erasing stroke's amplitude.
+    /// Amplitude of the commanded sine [rad]. Default: the erasing stroke's amplitude.
     #[arg(long, default_value_t = STROKE_AMPLITUDE_RAD)]
     amplitude_rad: f64,
-    /// Lowest frequency \[Hz\].
+    /// Lowest frequency [Hz].
     #[arg(long, default_value_t = 0.5)]
     f_min_hz: f64,
-    /// Highest frequency \[Hz\].
+    /// Highest frequency [Hz].
     #[arg(long, default_value_t = 8.0)]
     f_max_hz: f64,
     /// Number of log-spaced frequencies.
     #[arg(long, default_value_t = 25)]
     points: usize,
-    /// Slave pose θ1,θ2,θ3 \[rad\] around which the joint oscillates. Default: the erasing pose.
+    /// Slave pose θ1,θ2,θ3 [rad] around which the joint oscillates. Default: the erasing pose.
     #[arg(long, value_delimiter = ',', num_args = 1)]
     pose_rad: Option<Vec<f64>>,
     /// Seed of the simulation.
@@ -381,10 +385,10 @@ struct TeleopArgs {
     /// Device file (torque limits, delay, friction, encoder; names the URDF).
     #[arg(long, default_value_os_t = sim::assets_dir().join("touch.toml"))]
     device: PathBuf,
-    /// Amplitude of the hand's sideways motion in free motion \[m\].
+    /// Amplitude of the hand's sideways motion in free motion [m].
     #[arg(long, default_value_t = 0.03)]
     hand_amplitude_m: f64,
-    /// Hand force pressing the slave against the wall \[N\].
+    /// Hand force pressing the slave against the wall [N].
     #[arg(long, default_value_t = 1.0)]
     press_force_n: f64,
     /// Seed of the simulation.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the figures in docs/ and prints the numbers README quotes: the default
-# demonstrations (Figs. 4–5; the faded-line operator's too), the preliminary experiment (Figs. 9–10) and the default
+# demonstrations (Figs. 4–5; those the shipped model learned from too), the preliminary experiment (Figs. 9–10) and the default
 # erasing and cucumber sweeps of the shipped model against motion copying (Figs. 13–18,
 # 20). About 2 minutes on 2 cores. Usage: scripts/figures.sh [simbench]
 # (The Bode diagram comes from scripts/calibration.sh; the loss curve from `train`.)
@@ -16,9 +16,9 @@ cd "$root"
 cp "$out/demos/plots/theta_s1.png" docs/demos-theta_s1.png
 cp "$out/demos/plots/tau_s1.png" docs/demos-tau_s1.png
 cp "$out/demos/plots/tau_s1_amplitude.png" docs/demos-tau_s1_amplitude.png
-"$bin" collect --scenario scenarios/collect-faded-line.toml --out "$out/demos-faded" --force
-"$bin" plot dataset "$out/demos-faded"
-cp "$out/demos-faded/plots/tau_s1_amplitude.png" docs/demos-faded-tau_s1_amplitude.png
+"$bin" collect --scenario scenarios/collect-erased-cells.toml --out "$out/demos-erased-cells" --force
+"$bin" plot dataset "$out/demos-erased-cells"
+cp "$out/demos-erased-cells/plots/tau_s1_amplitude.png" docs/demos-erased-cells-tau_s1_amplitude.png
 
 "$bin" replay --out "$out/replay"
 cp "$out/replay/replay_theta_s1.png" docs/replay-theta_s1.png

@@ -15,7 +15,8 @@ pub fn scenarios_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")
 }
 
-/// The shipped default model (trained by the pipeline on the default dataset).
+/// The shipped default model (trained by the pipeline on the demonstrations of
+/// `scenarios/collect-erased-cells.toml`, which its config records).
 pub fn default_model_dir() -> PathBuf {
     sim::assets_dir().join("model")
 }

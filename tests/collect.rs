@@ -139,7 +139,7 @@ fn pandas_reads_the_dataset_without_our_code() {
 }
 
 #[test]
-fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
+fn the_default_demonstrations_keep_the_stroke_and_the_beat_and_show_figs_4_and_5() {
     // the paper's set: 7 frequencies × 3 heights × 15 s (about 2 s of wall time)
     let dir = temp_dir("collect-default").join("d");
     let out = collect(&dir, &[]);
@@ -186,13 +186,19 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
         .iter()
         .fold((f64::MAX, f64::MIN), |(l, h), &a| (l.min(a), h.max(a)));
     assert!(hi / lo < 1.15, "θs1 amplitudes at 5.6 cm: {amps:?}");
-    // Fig. 5, in part: the slowest strokes need more torque than the next ones (the
-    // person presses harder and the Stribeck rise); the fastest do not need the most
-    // with this operator: see the faded-line test below and README
-    let tau = dataset_stat(&dir, 0.056, "tau1_amplitude_nm");
+    // Fig. 5: the torque at the stroke frequency is greatest at the fastest strokes
+    // (inertia) and falls towards the slower ones, but the slowest need somewhat more
+    // than the next (the person presses harder and the Stribeck rise of friction)
+    let tau = dataset_stat(&dir, 0.056, "tau1_fundamental_nm");
+    assert_eq!(tau.len(), 7);
+    let fastest = tau[tau.len() - 1];
+    assert!(
+        tau[..tau.len() - 1].iter().all(|&t| t < fastest),
+        "τs1 fundamentals at 5.6 cm, 0.61–1.83 Hz: {tau:?}: the fastest is not the greatest"
+    );
     assert!(
         tau[0] > tau[1],
-        "τs1 amplitude at 0.61 Hz {} vs 0.85 Hz {}",
+        "τs1 fundamental at 0.61 Hz {} vs 0.85 Hz {}",
         tau[0],
         tau[1]
     );
@@ -207,32 +213,31 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat() {
 }
 
 #[test]
-fn a_person_who_presses_for_how_pale_the_line_looks_gives_fig_5() {
-    // scenarios/collect-faded-line.toml: collect.toml with the faded-line percept
-    let dir = temp_dir("collect-faded").join("d");
-    let plan =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/collect-faded-line.toml");
+fn the_shipped_models_demonstrations_are_collected_again_byte_for_byte() {
+    // scenarios/collect-erased-cells.toml: the default plan with the person who presses
+    // for the count of erased cells, whose demonstrations the shipped model learned from
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("collect-erased-cells").join("d");
+    let plan = root.join("scenarios/collect-erased-cells.toml");
     let out = collect(&dir, &["--scenario", plan.to_str().expect("utf8")]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let tau = dataset_stat(&dir, 0.056, "tau1_fundamental_nm");
-    assert_eq!(tau.len(), 7);
-    // Fig. 5: the torque at the stroke frequency is greatest at the fastest strokes
-    // (inertia) and falls towards the slower ones, but the slowest need somewhat more
-    // than the next (the person presses harder and the Stribeck rise of friction)
-    let fastest = tau[tau.len() - 1];
-    assert!(
-        tau[..tau.len() - 1].iter().all(|&t| t < fastest),
-        "τs1 fundamentals at 5.6 cm, 0.61–1.83 Hz: {tau:?}: the fastest is not the greatest"
+    let config = policies::model::load_config(&root.join("assets/model")).expect("config");
+    assert_eq!(
+        policies::dataset::fingerprint(&dir).expect("fingerprint"),
+        config.dataset.fingerprint,
+        "the plan no longer writes the shipped model's training data (its manifest names \
+         the software version: a version bump changes it too)"
     );
+    // this person overshoots the press for the count (0.6–0.8 N) and eases off once the
+    // line is gone, so their torque does not grow towards the fastest strokes (README)
+    let tau = dataset_stat(&dir, 0.056, "tau1_fundamental_nm");
     assert!(
-        tau[0] > tau[1],
-        "τs1 fundamental at 0.61 Hz {} vs 0.85 Hz {}",
-        tau[0],
-        tau[1]
+        tau[2] > tau[6],
+        "τs1 fundamentals at 5.6 cm: {tau:?}: the 1.10 Hz overshoot is gone"
     );
 }
 

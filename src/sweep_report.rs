@@ -258,6 +258,24 @@ pub fn write(
         grid.duration_s,
         wall_s.map(|w| format!("; wall time {w:.0} s")).unwrap_or_default()
     );
+    if grid
+        .methods
+        .iter()
+        .any(|m| m == "motion-copy" || m == "slave-replay")
+    {
+        // whose demonstration the baselines replay (task::DriverCache::for_policies)
+        let reference = grid
+            .methods
+            .iter()
+            .find(|m| matches!(m.parse::<PolicyChoice>(), Ok(PolicyChoice::Nn(_))))
+            .map_or("the shipped model".to_string(), |m| match m.as_str() {
+                "nn" => "the shipped model (`nn`)".to_string(),
+                path => format!("`{path}`"),
+            });
+        md += &format!(
+            "The baselines replay the 1.22 Hz, 5.6 cm demonstration of the person {reference} learned from (its `config.json`, `dataset.scenario`).\n\n"
+        );
+    }
     md += "## Success rate\n\n| method | overall |";
     let heights: Vec<String> = summary
         .methods

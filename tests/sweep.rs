@@ -202,6 +202,11 @@ fn motion_copying_replays_the_demonstrations_of_the_model_it_is_compared_with() 
             out.to_str().expect("utf8"),
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+        assert!(
+            report.contains(&format!("of the person `{}` learned from", model.display())),
+            "{report}"
+        );
         let csv = std::fs::read_to_string(out.join("results.csv")).expect("results");
         let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
         let col = header

@@ -190,17 +190,21 @@ fn motion_copying_replays_the_demonstrations_of_the_model_it_is_compared_with() 
     std::fs::write(other.join("config.json"), config.to_string()).expect("write");
     let grid = dir.join("g.toml");
     std::fs::write(&grid, "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6]\ntrials = 1\nseed = 0\nduration_s = 6.0\n").expect("write");
-    let copying_with = |model: &std::path::Path, name: &str| {
+    let sweep = |methods: &str, name: &str| {
         let out = dir.join(name);
         let o = simbench(&[
             "sweep",
             "--grid",
             grid.to_str().expect("utf8"),
             "--methods",
-            &format!("{},motion-copy", model.display()),
+            methods,
             "--out",
             out.to_str().expect("utf8"),
         ]);
+        (o, out)
+    };
+    let copying_with = |model: &std::path::Path, name: &str| {
+        let (o, out) = sweep(&format!("{},motion-copy", model.display()), name);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let report = std::fs::read_to_string(out.join("report.md")).expect("report");
         assert!(
@@ -234,25 +238,9 @@ fn motion_copying_replays_the_demonstrations_of_the_model_it_is_compared_with() 
     // a config whose recorded plan is corrupt is refused in one line
     config["dataset"]["scenario"]["plan"]["freqs_hz"] = "fast".into();
     std::fs::write(other.join("config.json"), config.to_string()).expect("write");
-    let o = simbench(&[
-        "sweep",
-        "--grid",
-        grid.to_str().expect("utf8"),
-        "--methods",
-        "motion-copy",
-        "--out",
-        dir.join("c").to_str().expect("utf8"),
-    ]);
+    let (o, _) = sweep("motion-copy", "c");
     // (motion copying alone replays the shipped model's demonstrations: still fine)
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = simbench(&[
-        "sweep",
-        "--grid",
-        grid.to_str().expect("utf8"),
-        "--methods",
-        &format!("{},motion-copy", other.display()),
-        "--out",
-        dir.join("d").to_str().expect("utf8"),
-    ]);
+    let (o, _) = sweep(&format!("{},motion-copy", other.display()), "d");
     assert_clean_error(&o, "dataset.scenario.plan");
 }

@@ -239,6 +239,14 @@ fn the_shipped_models_demonstrations_are_collected_again_byte_for_byte() {
         tau[2] > tau[6],
         "τs1 fundamentals at 5.6 cm: {tau:?}: the 1.10 Hz overshoot is gone"
     );
+    // their peak torque is greater at the slowest strokes than at the next
+    let peak = dataset_stat(&dir, 0.056, "tau1_amplitude_nm");
+    assert!(
+        peak[0] > peak[1],
+        "τs1 half range at 0.61 Hz {} vs 0.85 Hz {}",
+        peak[0],
+        peak[1]
+    );
 }
 
 #[test]

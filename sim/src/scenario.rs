@@ -478,10 +478,19 @@ impl CollectPlan {
             path: path.to_owned(),
             message,
         };
-        let parse_err = |e: toml::de::Error| bad(crate::error::toml_error_line(&text, &e));
         let mut plan: Self = match inherited_plan(path, &text, 0)? {
             // parsed from the text itself, so that errors keep the offending line
-            None => toml::from_str(&text).map_err(parse_err)?,
+            None => toml::from_str(&text).map_err(|e: toml::de::Error| {
+                let hint = if e.message().starts_with("missing field") {
+                    " (a plan whose base is not another collection plan gives every key)"
+                } else {
+                    ""
+                };
+                bad(format!(
+                    "{}{hint}",
+                    crate::error::toml_error_line(&text, &e)
+                ))
+            })?,
             Some(merged) => {
                 toml::Value::Table(merged)
                     .try_into()
@@ -684,5 +693,14 @@ mod tests {
         let dir = plans("cycle", &[("a.toml", a), ("b.toml", b)]);
         let e = CollectPlan::load(&dir.join("a.toml")).expect_err("cycle");
         assert!(e.to_string().contains("cycle"), "{e}");
+
+        // a plan on a scenario that is not a plan inherits nothing, and says so
+        let text = format!(
+            "task = \"collect\"\nbase = \"{}\"\n",
+            shipped("slice.toml").display()
+        );
+        let dir = plans("not-a-plan", &[("variant.toml", text)]);
+        let e = CollectPlan::load(&dir.join("variant.toml")).expect_err("no keys");
+        assert!(e.to_string().contains("gives every key"), "{e}");
     }
 }

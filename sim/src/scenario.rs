@@ -678,15 +678,22 @@ mod tests {
         assert_eq!(variant, expected);
     }
 
+    /// The error of loading a plan on the shipped `base` with these extra lines.
+    fn variant_error(test: &str, base: &str, extra: &str) -> String {
+        let text = format!(
+            "task = \"collect\"\nbase = \"{}\"\n{extra}",
+            shipped(base).display()
+        );
+        let dir = plans(test, &[("variant.toml", text)]);
+        CollectPlan::load(&dir.join("variant.toml"))
+            .expect_err("a bad plan")
+            .to_string()
+    }
+
     #[test]
     fn a_plan_on_another_plan_still_rejects_unknown_keys_and_cycles() {
-        let text = format!(
-            "task = \"collect\"\nbase = \"{}\"\n[operator]\npress_harder = true\n",
-            shipped("collect.toml").display()
-        );
-        let dir = plans("typo", &[("variant.toml", text)]);
-        let e = CollectPlan::load(&dir.join("variant.toml")).expect_err("typo");
-        assert!(e.to_string().contains("press_harder"), "{e}");
+        let e = variant_error("typo", "collect.toml", "[operator]\npress_harder = true\n");
+        assert!(e.contains("press_harder"), "{e}");
 
         let a = "task = \"collect\"\nbase = \"b.toml\"\n".to_string();
         let b = "task = \"collect\"\nbase = \"a.toml\"\n".to_string();
@@ -695,12 +702,7 @@ mod tests {
         assert!(e.to_string().contains("cycle"), "{e}");
 
         // a plan on a scenario that is not a plan inherits nothing, and says so
-        let text = format!(
-            "task = \"collect\"\nbase = \"{}\"\n",
-            shipped("slice.toml").display()
-        );
-        let dir = plans("not-a-plan", &[("variant.toml", text)]);
-        let e = CollectPlan::load(&dir.join("variant.toml")).expect_err("no keys");
-        assert!(e.to_string().contains("gives every key"), "{e}");
+        let e = variant_error("not-a-plan", "slice.toml", "");
+        assert!(e.contains("gives every key"), "{e}");
     }
 }

@@ -263,15 +263,13 @@ pub fn write(
         .iter()
         .any(|m| m == "motion-copy" || m == "slave-replay")
     {
-        // whose demonstration the baselines replay (task::DriverCache::for_policies)
-        let reference = grid
-            .methods
-            .iter()
-            .find(|m| matches!(m.parse::<PolicyChoice>(), Ok(PolicyChoice::Nn(_))))
-            .map_or("the shipped model".to_string(), |m| match m.as_str() {
-                "nn" => "the shipped model (`nn`)".to_string(),
-                path => format!("`{path}`"),
-            });
+        // whose demonstration the baselines replay: the model the sweep's cache chose
+        let model = sweep::driver_cache(grid)?.reference_model().to_path_buf();
+        let reference = if model == crate::task::default_model_dir() {
+            "the shipped model (`nn`)".to_string()
+        } else {
+            format!("`{}`", model.display())
+        };
         md += &format!(
             "The baselines replay the 1.22 Hz, 5.6 cm demonstration of the person {reference} learned from (its `config.json`, `dataset.scenario`).\n\n"
         );

@@ -179,6 +179,11 @@ impl DriverCache {
             .unwrap_or_default()
     }
 
+    /// The model whose demonstrations the baselines replay.
+    pub fn reference_model(&self) -> &Path {
+        &self.reference_model
+    }
+
     fn demo(&self, device: &DeviceParams) -> anyhow::Result<&Demo> {
         if let Some(d) = self.demo.get() {
             return Ok(d);

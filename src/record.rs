@@ -6,6 +6,7 @@
 //! properties.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
 use control::{JointState, Pair, Rig};
@@ -14,6 +15,9 @@ use experiments::observe::TickObserver;
 use experiments::rigloop::Tick;
 use rerun::RecordingStream;
 use sim::{ArmPose, Eraser, SimRig, Simulated, Slicer};
+
+mod layout;
+pub use layout::{Layout, SeriesView};
 
 /// Default logging rate \[Hz\]: smooth to scrub, small on disk.
 pub const DEFAULT_RECORD_HZ: f64 = 50.0;
@@ -28,6 +32,7 @@ pub struct Recorder {
     every_ticks: u64,
     path: PathBuf,
     part: PathBuf,
+    layout: Arc<Mutex<Layout>>,
 }
 
 impl Recorder {
@@ -71,6 +76,7 @@ impl Recorder {
             every_ticks,
             path: path.to_owned(),
             part,
+            layout: Arc::default(),
         })
     }
 
@@ -198,10 +204,40 @@ impl Recorder {
         let _ = self.rec.flush_blocking();
     }
 
-    /// Flushes, moves the recording to its path and tells where it is and how big it
+    /// Registers a part of the run for the viewer's layout (see [`Layout::show`]).
+    /// A part's joint series are named once, when it is first registered (`θ1`, `θ1
+    /// cmd`, …), so a view that holds the response and its command tells them apart.
+    pub fn show(&self, prefix: &str, scene: bool, task: &[SeriesView]) {
+        let new = self
+            .layout
+            .lock()
+            .is_ok_and(|mut l| l.show(prefix, scene, task));
+        if new {
+            for (arm, entity, names) in SERIES_NAMES {
+                let _ = self.rec.log_static(
+                    format!("{prefix}plots/{arm}/{entity}"),
+                    &rerun::SeriesLines::new().with_names(names),
+                );
+            }
+        }
+    }
+
+    /// Registers the Bode measurement for the viewer's layout.
+    pub fn show_bode(&self) {
+        if let Ok(mut l) = self.layout.lock() {
+            l.show_bode();
+        }
+    }
+
+    /// Sends the viewer layout of what was registered, then flushes, moves the
+    /// recording to its path and tells where it is and how big it
     /// is, on stderr. A recording that cannot be moved stays under its temporary name,
     /// which the message gives.
     pub fn finish(&self) {
+        let layout = self.layout.lock().map(|l| l.clone()).unwrap_or_default();
+        if let Err(e) = layout.send(&self.rec) {
+            eprintln!("recording: the viewer layout was not written: {e}");
+        }
         self.flush();
         if let Err(e) = std::fs::rename(&self.part, &self.path) {
             eprintln!(
@@ -226,6 +262,18 @@ impl Recorder {
     }
 }
 
+/// The names of the joint series in the viewer's legends: (arm, entity, per joint).
+const SERIES_NAMES: [(&str, &str, [&str; 3]); 8] = [
+    ("master", "theta_rad", ["θm1", "θm2", "θm3"]),
+    ("master", "omega_rad_s", ["ωm1", "ωm2", "ωm3"]),
+    ("master", "tau_nm", ["τm1", "τm2", "τm3"]),
+    ("slave", "theta_rad", ["θs1", "θs2", "θs3"]),
+    ("slave", "omega_rad_s", ["ωs1", "ωs2", "ωs3"]),
+    ("slave", "tau_nm", ["τs1", "τs2", "τs3"]),
+    ("slave", "theta_cmd_rad", ["θs1 cmd", "θs2 cmd", "θs3 cmd"]),
+    ("slave", "tau_cmd_nm", ["τs1 cmd", "τs2 cmd", "τs3 cmd"]),
+];
+
 /// What an environment shows in a recording.
 pub trait Scene {
     /// Geometry that does not move, logged once.
@@ -235,6 +283,10 @@ pub trait Scene {
     /// The tool on the slave (eraser, cucumber) at the tool point (world frame).
     fn log_tool(&self, _rec: &Recorder, _prefix: &str, _tool_m: [f32; 3]) -> anyhow::Result<()> {
         Ok(())
+    }
+    /// The views of what `log_dynamic` logs under `plots/`, for the viewer's layout.
+    fn task_views(&self) -> &'static [SeriesView] {
+        &[]
     }
 }
 
@@ -257,6 +309,16 @@ fn desk(rec: &Recorder, prefix: &str) -> anyhow::Result<()> {
 }
 
 impl Scene for Eraser {
+    fn task_views(&self) -> &'static [SeriesView] {
+        &[
+            (
+                "erased fraction of the working area",
+                &["plots/erased_fraction"],
+            ),
+            ("normal force on the paper [N]", &["plots/normal_force_n"]),
+        ]
+    }
+
     fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()> {
         desk(rec, prefix)?;
         let p = self.params();
@@ -318,6 +380,13 @@ impl Scene for Eraser {
 }
 
 impl Scene for Slicer {
+    fn task_views(&self) -> &'static [SeriesView] {
+        &[
+            ("slices and stalls", &["plots/slices", "plots/stalls"]),
+            ("blade force [N]", &["plots/blade_force_n"]),
+        ]
+    }
+
     fn log_static(&self, rec: &Recorder, prefix: &str, base_m: [f64; 3]) -> anyhow::Result<()> {
         desk(rec, prefix)?;
         let p = self.params();
@@ -375,6 +444,7 @@ pub struct JointRecording<'a> {
 impl<'a> JointRecording<'a> {
     /// Logs to `rec` under `prefix` (e.g. `free/`, or empty).
     pub fn new(rec: &'a Recorder, prefix: &str) -> Self {
+        rec.show(prefix, false, &[]);
         Self {
             rec,
             prefix: prefix.to_owned(),
@@ -420,6 +490,9 @@ where
 {
     fn on_start(&mut self, rig: &R) -> anyhow::Result<()> {
         let base = rig.arm_poses().slave.base_m;
+        self.0
+            .rec
+            .show(&self.0.prefix, true, rig.env().task_views());
         rig.env().log_static(self.0.rec, &self.0.prefix, base)
     }
 
@@ -446,8 +519,18 @@ where
     }
 }
 
+/// What the simulated operator does, as the layout shows it.
+const OPERATOR_VIEWS: &[SeriesView] = &[
+    (
+        "operator: press and hand force [N]",
+        &["plots/operator/press_n", "plots/operator/hand_force_y_n"],
+    ),
+    ("operator: swing [rad]", &["plots/operator/swing_rad"]),
+];
+
 impl DemoObserver<SimRig<Eraser>, SimulatedOperator> for SimRecording<'_> {
     fn on_start(&mut self, rig: &SimRig<Eraser>) -> anyhow::Result<()> {
+        self.0.rec.show(&self.0.prefix, true, OPERATOR_VIEWS);
         TickObserver::on_start(self, rig)
     }
 
@@ -486,6 +569,14 @@ pub struct FrequencyPlots<'a> {
 impl<'a> FrequencyPlots<'a> {
     /// For a trial commanded at `freq_cmd_hz`.
     pub fn new(rec: &'a Recorder, freq_cmd_hz: f64) -> Self {
+        rec.show(
+            "",
+            false,
+            &[(
+                "frequency: command and measured [Hz]",
+                &["plots/freq_cmd_hz", "plots/measured_freq_hz"],
+            )],
+        );
         Self {
             rec,
             freq_cmd_hz,

@@ -170,9 +170,14 @@ pub fn write(
         )?;
         md += &format!("![{name}]({name}.png)\n\n");
     }
-    // the paper's layout (Figs. 13–17): one figure per height, the methods side by side
-    if grid.task == "erase" && summary.methods.len() > 1 {
-        md += "### Per height, the methods side by side\n\n";
+    // the paper's layout (Figs. 13–17, 20): one figure per height (the cucumber's one),
+    // the methods side by side
+    if summary.methods.len() > 1 {
+        md += if grid.task == "erase" {
+            "### Per height, the methods side by side\n\n"
+        } else {
+            "### The methods side by side\n\n"
+        };
         for (h, methods) in &per_height {
             let n = methods.len() as f64;
             let shift = |i: usize| 0.012 * (i as f64 - (n - 1.0) / 2.0);
@@ -191,12 +196,27 @@ pub fn write(
                 .zip(methods)
                 .map(|(xy, (m, _))| Series { label: m, xy })
                 .collect();
-            let name = format!("success_at_{h}cm");
+            let (name, what) = if grid.task == "erase" {
+                (
+                    format!("success_at_{h}cm"),
+                    format!("Success rate at {h} cm"),
+                )
+            } else if h == "NaN" {
+                (
+                    "success_cucumber".to_owned(),
+                    "Cucumber: success rate".to_owned(),
+                )
+            } else {
+                (
+                    "success_cucumber".to_owned(),
+                    format!("Cucumber at {h} cm: success rate"),
+                )
+            };
             plot::line_plot_with_bars(
                 &series,
                 &bars,
                 &format!(
-                    "Success rate at {h} cm (bars: Wilson 95 % intervals, {} trials each)",
+                    "{what} (bars: Wilson 95 % intervals, {} trials each)",
                     grid.trials
                 ),
                 "frequency command [Hz]",
@@ -206,6 +226,29 @@ pub fn write(
             )?;
             md += &format!("![{name}]({name}.png)\n\n");
         }
+    }
+    // the overview: every command × height, per method
+    if grid.task == "erase" && heights.len() > 1 {
+        let map = success_map(grid, rows, &summary);
+        let panels: Vec<plot::HeatPanel> = map
+            .cells
+            .iter()
+            .map(|(m, cells)| plot::HeatPanel { title: m, cells })
+            .collect();
+        plot::heat_map(
+            &panels,
+            &map.x_labels,
+            &map.y_labels,
+            &format!(
+                "Success rate [%] per command and height ({} trials per cell; * extrapolation)",
+                grid.trials
+            ),
+            "frequency command [Hz]",
+            "paper height",
+            &out.join("success_map.png"),
+            &out.join("success_map.svg"),
+        )?;
+        md += "### Overview\n\n![success_map](success_map.png)\n\n";
     }
     // measured vs commanded frequency
     let per_method: Vec<(String, Vec<(f64, f64)>)> = summary
@@ -427,6 +470,71 @@ fn success_points(grid: &SweepGrid, rows: &[TrialRow], method: &str, h: &str) ->
     pts
 }
 
+/// The success map of a sweep: per method, `cells[height][command]` (rate, `None`
+/// where nothing ran), the grid's commands then the extrapolation commands (labelled
+/// with `*`), heights from the lowest.
+#[derive(Debug, Clone, PartialEq)]
+struct SuccessMap {
+    x_labels: Vec<String>,
+    y_labels: Vec<String>,
+    cells: Vec<(String, Vec<Vec<Option<f64>>>)>,
+}
+
+fn success_map(grid: &SweepGrid, rows: &[TrialRow], summary: &Summary) -> SuccessMap {
+    let mut cols: Vec<(f64, bool)> = grid.freqs_hz.iter().map(|f| (*f, false)).collect();
+    for f in grid.extrapolation.iter().flat_map(|e| &e.freqs_hz) {
+        if !cols.iter().any(|(g, _)| key(*g) == key(*f)) {
+            cols.push((*f, true));
+        }
+    }
+    let heights: Vec<String> = summary
+        .methods
+        .values()
+        .flat_map(|m| m.by_height.keys().cloned())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let mut heights_cm: Vec<(f64, String)> = heights
+        .iter()
+        .map(|h| (h.parse::<f64>().unwrap_or(f64::NAN), h.clone()))
+        .collect();
+    heights_cm.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let cells = summary
+        .methods
+        .keys()
+        .map(|m| {
+            let grid_of: Vec<Vec<Option<f64>>> = heights_cm
+                .iter()
+                .map(|(_, h)| {
+                    cols.iter()
+                        .map(|(f, _)| {
+                            let r = Rate::of(
+                                rows.iter()
+                                    .filter(|r| {
+                                        r.method == *m
+                                            && key(r.height_cm) == *h
+                                            && key(r.freq_cmd_hz) == key(*f)
+                                    })
+                                    .map(|r| r.success),
+                            );
+                            (r.trials > 0).then_some(r.rate)
+                        })
+                        .collect()
+                })
+                .collect();
+            (m.clone(), grid_of)
+        })
+        .collect();
+    SuccessMap {
+        x_labels: cols
+            .iter()
+            .map(|(f, x)| format!("{f:.2}{}", if *x { "*" } else { "" }))
+            .collect(),
+        y_labels: heights_cm.iter().map(|(_, h)| format!("{h} cm")).collect(),
+        cells,
+    }
+}
+
 /// (command, measured) of every trial of `method` at `height_cm` that has a measured
 /// frequency.
 fn frequency_points(rows: &[TrialRow], method: &str, height_cm: f64) -> Vec<(f64, f64)> {
@@ -505,6 +613,36 @@ mod tests {
             "Wilson interval {pts:?}"
         );
         assert!(success_points(&grid, &rows, "slave-replay", &h).is_empty());
+        // the overview map: heights from the lowest, the grid's command then the
+        // extrapolation commands; the 2.69 Hz trial (NaN frequency, but a success) is in
+        // its cell, and a height without trials of a method has no value there
+        let grid = SweepGrid {
+            methods: vec!["nn".into(), "motion-copy".into()],
+            ..grid
+        };
+        let map = success_map(&grid, &rows, &summarize(&grid, &rows));
+        let extra = grid
+            .extrapolation
+            .as_ref()
+            .expect("extrapolation")
+            .freqs_hz
+            .len();
+        assert_eq!(map.y_labels, ["5.60 cm", "7.60 cm"]);
+        assert_eq!(map.x_labels.len(), 1 + extra);
+        assert_eq!(map.x_labels[0], "1.22");
+        assert!(map.x_labels[1..].iter().all(|l| l.ends_with('*')));
+        let cells = |m: &str| &map.cells.iter().find(|c| c.0 == m).expect(m).1;
+        assert_eq!(cells("nn")[0][0], Some(1.0));
+        assert_eq!(cells("nn")[1][0], Some(1.0));
+        let at_269 = map
+            .x_labels
+            .iter()
+            .position(|l| l == "2.69*")
+            .expect("2.69*");
+        assert_eq!(cells("nn")[0][at_269], Some(1.0));
+        assert_eq!(cells("nn")[1][at_269], None);
+        assert_eq!(cells("motion-copy")[0][0], Some(1.0));
+        assert_eq!(cells("motion-copy")[1][0], None);
         std::fs::remove_file(&path).ok();
     }
 }

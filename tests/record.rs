@@ -86,6 +86,11 @@ fn an_erase_trial_records_the_scene_and_the_series_and_rerun_reads_it() {
     ] {
         assert!(text.contains(entity), "no `{entity}` in the recording");
     }
+    // the layout travels in the file: a blueprint store with its containers and views
+    assert!(
+        text.contains("Blueprint") && text.contains("/container/") && text.contains("/view/"),
+        "the recording carries no viewer layout"
+    );
     // 15 s at the default 50 Hz: 750 rows of each time series
     let rows: usize = text
         .lines()

@@ -191,6 +191,7 @@ fn record_bode(
     result: &experiments::bode::BodeResult,
 ) -> anyhow::Result<()> {
     rec.describe("run/config", "simbench bode", &serde_json::to_value(cfg)?)?;
+    rec.show_bode();
     for (i, p) in result.points.iter().enumerate() {
         rec.stream().set_time_sequence("freq_index", i as i64);
         rec.scalar("bode/freq_hz", p.freq_hz)?;

@@ -17,12 +17,15 @@
 //! - `axes`: linear and logarithmic axes, their tick positions and labels;
 //! - `labels`: placing annotations where they cover no curve or line;
 //! - `bode`: the two-panel Bode diagram ([`bode_plot`]);
+//! - `heat`: heat maps of a rate over two categorical axes, a panel per method
+//!   ([`heat_map`]);
 //! - `line`: multi-series line plots, optionally with error bars
 //!   ([`line_plot`], [`line_plot_with_bars`], [`line_plot_annotated`]).
 
 mod axes;
 mod bode;
 mod figure;
+mod heat;
 mod labels;
 mod line;
 mod style;
@@ -30,4 +33,5 @@ mod style;
 mod test_support;
 
 pub use bode::bode_plot;
+pub use heat::{heat_map, HeatPanel};
 pub use line::{line_plot, line_plot_annotated, line_plot_with_bars, Annotations, Series};

@@ -218,7 +218,8 @@ fn erase_over_the_standin_drives_the_slave_and_writes_its_unjudged_report() {
 }
 
 /// `collect --backend touch` over the stand-in, a person at the keyboard: answers come
-/// on stdin with a person's pauses (the stand-in has no hand: the master is left alone).
+/// on stdin with a person's pauses; the stand-in's hand holds the master's stylus
+/// (`SIMBENCH_STANDIN_HAND=hold`), as a person's would.
 fn collect_over_standin(out: &Path, answers: &[&str]) -> Output {
     use std::io::Write;
     let lib = standin();
@@ -243,6 +244,7 @@ fn collect_over_standin(out: &Path, answers: &[&str]) -> Output {
         ])
         .env("SIMBENCH_LIBHD", &lib)
         .env("SIMBENCH_STANDIN_RELAXED_WATCHDOG", "1")
+        .env("SIMBENCH_STANDIN_HAND", "hold")
         .stdin(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -264,12 +266,11 @@ fn collect_over_standin(out: &Path, answers: &[&str]) -> Output {
     child.wait_with_output().expect("simbench ends")
 }
 
-/// Not in CI's run: the stand-in has no hand, so nothing anchors the bilateral pair
-/// (eq. (3) controls only the difference of the positions) and gravity may let both
-/// arms fall until the safety layer's speed limit stops the run — the safety layer
-/// acting, seen in about one run in three. Run it with `-- --ignored`.
+/// A person collects two demonstrations, discarding one and redoing it. The hand on
+/// the stand-in's master anchors the bilateral pair; without it (eq. (3) controls only
+/// the difference of the positions) gravity let both arms fall together until the
+/// safety layer's speed limit stopped the run, in about one run in three.
 #[test]
-#[ignore = "no hand on the stand-in's master: the unanchored pair may fall and trip the speed limit"]
 fn collect_over_the_standin_prompts_redoes_a_discarded_episode_and_writes_no_privileged_columns() {
     let _g = serial();
     let dir = temp_dir("touch-collect");
@@ -475,6 +476,10 @@ fn touch_flags_are_checked_before_any_device_is_opened() {
         &simbench(&["sweep", "--resume"]),
         "--resume applies to --backend touch",
     );
+    assert_clean_error(
+        &simbench(&["sweep", "--record-trials"]),
+        "--record-trials applies to --backend touch",
+    );
     // device names without the touch backend would be ignored: refused
     assert_clean_error(
         &simbench(&["bode", "--slave-device", "slave"]),
@@ -543,7 +548,16 @@ fn a_guided_sweep_over_the_standin_stops_resumes_and_reports_the_verdicts() {
     .expect("grid");
     let out = dir.join("sweep");
     let (g, o) = (grid.to_str().expect("utf8"), out.to_str().expect("utf8"));
-    let base = ["sweep", "--backend", "touch", "--grid", g, "--out", o];
+    let base = [
+        "sweep",
+        "--backend",
+        "touch",
+        "--grid",
+        g,
+        "--out",
+        o,
+        "--record-trials",
+    ];
     // the lower paper first; a yes for its trial, then stop at the next block's prompt
     let mut first = None;
     for attempt in 1..=3 {
@@ -588,6 +602,18 @@ fn a_guided_sweep_over_the_standin_stops_resumes_and_reports_the_verdicts() {
         !out.join("summary.json").exists(),
         "no summary of a sweep half done"
     );
+    // the judged trial's recording, named by its index in results.csv
+    let rrd = std::fs::read(
+        out.join("recordings")
+            .join(format!("trial_{:05}.rrd", rows[0].index)),
+    )
+    .expect("the trial's recording");
+    assert!(
+        rrd.starts_with(b"RRF2") && rrd.len() > 10_000,
+        "{} bytes",
+        rrd.len()
+    );
+    assert!(String::from_utf8_lossy(&rrd).contains("plots/slave/theta_rad"));
     // a second run without --resume would overwrite the verdicts: refused
     let again = over_standin_answering(&base, "");
     assert_clean_error(&again, "--resume continues the sweep there");
@@ -656,6 +682,7 @@ fn replay_over_the_standin_runs_both_replays_and_the_slave_replay_lags() {
         String::from_utf8_lossy(&collected.stderr)
     );
     let out = dir.join("replay");
+    let recording = dir.join("replay.rrd");
     let args = [
         "replay",
         "--backend",
@@ -665,6 +692,8 @@ fn replay_over_the_standin_runs_both_replays_and_the_slave_replay_lags() {
         "--json",
         "--out",
         out.to_str().expect("utf8"),
+        "--record",
+        recording.to_str().expect("utf8"),
     ];
     let r = over_standin("replay --backend touch", &args, |o| {
         serde_json::from_slice::<serde_json::Value>(&o.stdout).map_err(|e| format!("stdout: {e}"))
@@ -693,4 +722,15 @@ fn replay_over_the_standin_runs_both_replays_and_the_slave_replay_lags() {
         .as_str()
         .expect("path")
         .ends_with("episode_000.parquet"));
+    // both replays recorded, each its own part: 2 × 5 s of joints at 50 Hz
+    let rrd = std::fs::read(&recording).expect("the recording");
+    assert!(rrd.starts_with(b"RRF2"), "not a Rerun file");
+    assert!(rrd.len() > 50_000, "recording of {} bytes", rrd.len());
+    let text = String::from_utf8_lossy(&rrd);
+    for part in [
+        "replay_master/plots/slave/theta_rad",
+        "replay_slave/plots/slave/theta_cmd_rad",
+    ] {
+        assert!(text.contains(part), "no {part} in the recording");
+    }
 }

@@ -146,7 +146,7 @@ impl SweepGrid {
 }
 
 /// One trial of a sweep.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialSpec {
     /// Position in the grid's trial list.
     pub index: usize,

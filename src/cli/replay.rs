@@ -103,9 +103,6 @@ fn nearest_episode(
 /// tick with the recorded responses; what the devices measure is compared with the
 /// recording (no sensor measures the erased fraction: NaN).
 fn run_replay_touch(args: &ReplayArgs) -> anyhow::Result<()> {
-    if args.rec.record.is_some() {
-        bail!("--record applies to the simulated replay only yet");
-    }
     let data = args.data.as_deref().context(
         "--backend touch replays a demonstration recorded on the devices: give its dataset with --data DIR (simbench collect --backend touch)",
     )?;
@@ -124,8 +121,10 @@ fn run_replay_touch(args: &ReplayArgs) -> anyhow::Result<()> {
         &args.device,
         touch::Arms::SlaveOnly,
     )?;
-    let _lock = match claim_out_dir(&args.out, args.force) {
-        Ok(lock) => lock,
+    let claimed = claim_out_dir(&args.out, args.force)
+        .and_then(|lock| Ok((lock, args.rec.open("simbench_replay")?)));
+    let (_lock, rec) = match claimed {
+        Ok(c) => c,
         Err(e) => {
             touch::close_rig(rig);
             return Err(e);
@@ -144,12 +143,9 @@ fn run_replay_touch(args: &ReplayArgs) -> anyhow::Result<()> {
             "replay: {part} {:.1} s of recorded commands (Ctrl-C stops it)",
             ticks as f64 * control::CONTROL_PERIOD_S
         );
-        let out = experiments::replay::drive(
-            &mut lp,
-            commands,
-            ticks,
-            &mut experiments::observe::Unobserved,
-        )?;
+        // each replay its own part of the recording (`replay_master/`, `replay_slave/`)
+        let mut obs = rec.as_ref().map(|r| record::JointRecording::new(r, part));
+        let out = experiments::replay::drive(&mut lp, commands, ticks, &mut obs)?;
         Ok((out, f64::NAN))
     };
     let result = experiments::replay::analyse(
@@ -161,8 +157,21 @@ fn run_replay_touch(args: &ReplayArgs) -> anyhow::Result<()> {
     );
     // zero torque before anything else
     let summary = touch::close_rig(rig);
-    let (r, traces) = result?;
+    let (r, traces) = match result {
+        Ok(done) => done,
+        Err(e) => {
+            // what was recorded until the stop is kept
+            if let Some(rec) = &rec {
+                rec.finish();
+            }
+            return Err(e);
+        }
+    };
     replay_figures(&traces, &args.out, r.label_freq_hz, entry.height_m)?;
+    if let Some(rec) = &rec {
+        rec.describe("run/result", "simbench replay", &serde_json::to_value(&r)?)?;
+        rec.finish();
+    }
     let mut value = serde_json::to_value(&r)?;
     value["backend"] = serde_json::json!("touch");
     value["demonstration"] = serde_json::json!(data.join(&entry.file).display().to_string());

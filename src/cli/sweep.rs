@@ -38,6 +38,11 @@ pub(super) struct SweepArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub(super) json: bool,
+    /// --backend touch: a Rerun recording of every trial, OUT/recordings/trial_NNNNN.rrd
+    /// (NNNNN its index in results.csv). A simulated trial needs none: `simbench erase
+    /// --seed S --record FILE` reruns it exactly.
+    #[arg(long)]
+    pub(super) record_trials: bool,
 }
 
 #[derive(Debug, Args)]
@@ -93,6 +98,9 @@ pub(super) fn run_sweep(a: SweepArgs) -> anyhow::Result<()> {
     grid.validate()?;
     if a.backend.is_touch()? {
         return super::sweep_touch::run_sweep_touch(&a, &grid);
+    }
+    if a.record_trials {
+        bail!("--record-trials applies to --backend touch: a simulated trial reruns exactly with `simbench erase --seed S --record FILE` (its seed is in results.csv)");
     }
     if a.resume {
         bail!("--resume applies to --backend touch (a simulated sweep reruns in a minute)");

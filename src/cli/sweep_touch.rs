@@ -213,7 +213,33 @@ pub(super) fn run_sweep_touch(a: &SweepArgs, grid: &SweepGrid) -> anyhow::Result
             height_cm,
             spec.trial + 1
         );
+        let rec = if a.record_trials {
+            let path = a
+                .out
+                .join("recordings")
+                .join(format!("trial_{:05}.rrd", spec.index));
+            match record::Recorder::create(&path, "simbench_sweep", record::DEFAULT_RECORD_HZ) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    touch::close_rig(rig);
+                    return Err(e);
+                }
+            }
+        } else {
+            None
+        };
+        if let Some(r) = &rec {
+            r.describe(
+                "run/config",
+                "simbench sweep trial",
+                &serde_json::to_value(spec)?,
+            )?;
+        }
         let mut measured = touch::Measured::new(spec_dev.links.geometry());
+        let mut observer = (
+            &mut measured,
+            rec.as_ref().map(|r| record::JointRecording::new(r, "")),
+        );
         let result = touch::drive_slave(
             "sweep",
             &mut rig,
@@ -221,20 +247,39 @@ pub(super) fn run_sweep_touch(a: &SweepArgs, grid: &SweepGrid) -> anyhow::Result
             driver,
             spec.freq_cmd_hz,
             grid.duration_s,
-            &mut measured,
+            &mut observer,
         );
         // zero torque before anything else
         let summary = touch::close_rig(rig);
         // a fault stops the trial with an error (the judged trials are on disk); what
-        // the rig logged and rode through (a missed tick) is in its summary line
-        let (log, _) = result?;
+        // the rig logged and rode through (a missed tick) is in its summary line; the
+        // recording keeps what ran
+        let (log, _) = match result {
+            Ok(done) => done,
+            Err(e) => {
+                if let Some(r) = &rec {
+                    r.finish();
+                }
+                return Err(e);
+            }
+        };
         if !summary.trips.is_empty() {
             eprintln!(
                 "sweep: the rig logged {} event(s) during the trial (above); judge it as you saw it",
                 summary.trips.len()
             );
         }
-        let Some(success) = touch::ask_judgement("sweep: did the trial succeed?") else {
+        let verdict = touch::ask_judgement("sweep: did the trial succeed?");
+        if let Some(r) = &rec {
+            let judged = verdict.map_or("unjudged", |s| if s { "success" } else { "failure" });
+            r.describe(
+                "run/result",
+                "result",
+                &serde_json::json!({ "judgement": judged, "motion": log.summary(), "measured": &measured }),
+            )?;
+            r.finish();
+        }
+        let Some(success) = verdict else {
             eprintln!("sweep: no answer: the trial is not recorded");
             stopped = true;
             break;

@@ -22,7 +22,10 @@
 //!   determinism), calibration states, fault injection (encoder jump, any HD error
 //!   such as `HD_EXCEEDED_MAX_FORCE`, a communication loss) at a given frame, and logs
 //!   of what reached the motors. A policy or control stall needs no hook: the test
-//!   stalls its own thread.
+//!   stalls its own thread;
+//! - a hand on the master's stylus for the commands a person drives, named by the
+//!   environment variable `SIMBENCH_STANDIN_HAND=hold` of the process that loads the
+//!   library: a spring–damper at the tool point that anchors the bilateral pair.
 //!
 //! What it does not model: USB timing, amplifier behaviour after a force error (the
 //! real driver toggles and ramps back), thermal limits, the gimbal, buttons, real-time

@@ -6,7 +6,7 @@
 use std::thread::ThreadId;
 
 use control::{Pair, Rig};
-use sim::SimRig;
+use sim::{SimRig, Simulated};
 
 /// HD constants the stand-in answers to (values of the SDK's `hdDefines.h`).
 pub(crate) mod hd {
@@ -87,6 +87,52 @@ pub(crate) struct Config {
     pub calibration: [u32; 2],
     /// `HD_CALIBRATION_STYLE`.
     pub calibration_style: i32,
+    /// A hand holding the master's stylus (see [`Hand`]); none by default.
+    pub hand: Option<Hand>,
+}
+
+/// The environment variable that puts a hand on the stand-in's master for a process
+/// that loads it (`hold`: the hand keeps the stylus where the arm started), for the
+/// commands a person drives (`collect`, `teleop`).
+pub(crate) const HAND_ENV: &str = "SIMBENCH_STANDIN_HAND";
+
+/// A person's hand holding the master's stylus still: a spring and damper at the
+/// master's tool point about where it was when the arms were released (the stiffness
+/// and damping of `simbench teleop`'s scripted hand), applied as a force on the arm,
+/// not through its motors. It anchors the bilateral pair, which eq. (3) controls only
+/// in the difference of the positions, so nothing lets the two arms fall together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hand {
+    /// Stiffness \[N/m\].
+    pub stiffness_n_per_m: f64,
+    /// Damping \[N·s/m\].
+    pub damping_n_s_per_m: f64,
+}
+
+impl Hand {
+    /// 200 N/m and 3 N·s/m.
+    pub(crate) const HOLD: Self = Self {
+        stiffness_n_per_m: 200.0,
+        damping_n_s_per_m: 3.0,
+    };
+
+    /// The hand named by [`HAND_ENV`]'s value: `None` for unset or empty, an error
+    /// naming the value otherwise.
+    pub(crate) fn from_env(value: Option<&str>) -> Result<Option<Self>, String> {
+        match value.map(str::trim) {
+            None | Some("") => Ok(None),
+            Some("hold") => Ok(Some(Self::HOLD)),
+            Some(other) => Err(format!("{HAND_ENV}={other}: expected `hold` or nothing")),
+        }
+    }
+
+    /// The force of the hand on the tool point \[N\], with the tool at `p` \[m\]
+    /// moving at `v` \[m/s\].
+    fn force_n(&self, anchor: &[f64; 3], p: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| {
+            self.stiffness_n_per_m * (anchor[k] - p[k]) - self.damping_n_s_per_m * v[k]
+        })
+    }
 }
 
 impl Default for Config {
@@ -96,6 +142,7 @@ impl Default for Config {
             hold: true,
             calibration: [hd::CALIBRATION_OK; 2],
             calibration_style: hd::CALIBRATION_INKWELL,
+            hand: None,
         }
     }
 }
@@ -161,6 +208,10 @@ pub(crate) struct World {
     pub stats: Stats,
     trace: Vec<[u64; 3]>,
     held: bool,
+    /// The session's hand: the configuration's, or the one [`HAND_ENV`] names.
+    hand: Option<Hand>,
+    /// The hand's anchor and the tool point a tick ago \[m\], from the release on.
+    hand_at: Option<([f64; 3], [f64; 3])>,
     pub running: bool,
     pub servo_thread: Option<ThreadId>,
     async_ran: bool,
@@ -190,6 +241,8 @@ impl World {
             stats: Stats::default(),
             trace: Vec::new(),
             held: true,
+            hand: None,
+            hand_at: None,
             running: false,
             servo_thread: None,
             async_ran: false,
@@ -266,6 +319,14 @@ impl World {
         }
         if self.devices.iter().all(|d| !d.initialized) {
             // the first device of a session: fresh arms, fresh logs
+            match Hand::from_env(std::env::var(HAND_ENV).ok().as_deref()) {
+                Ok(hand) => self.hand = self.config.hand.or(hand),
+                Err(e) => {
+                    eprintln!("touch-standin: {e}");
+                    self.push_error(hd::DEVICE_FAULT, None);
+                    return hd::INVALID_HANDLE;
+                }
+            }
             let pose = self.config.start_pose;
             match SimRig::shipped(
                 Pair {
@@ -295,6 +356,7 @@ impl World {
                 l.iter_mut().for_each(|x| *x = [0.0; 3]);
             }
             self.held = self.config.hold;
+            self.hand_at = None;
             self.async_ran = false;
         }
         self.devices[i] = Dev {
@@ -558,6 +620,14 @@ impl World {
             if !self.held {
                 let nm =
                     torque_mnm.map(|t| t.map(|x| if x.is_finite() { x / 1000.0 } else { 0.0 }));
+                if let Some(hand) = &self.hand {
+                    let p = sim.arm_poses().master.tool_m;
+                    let (anchor, prev) = self.hand_at.get_or_insert((p, p));
+                    let v: [f64; 3] =
+                        std::array::from_fn(|k| (p[k] - prev[k]) / control::CONTROL_PERIOD_S);
+                    *prev = p;
+                    sim.set_hand_force_n(hand.force_n(anchor, &p, &v));
+                }
                 let _ = sim.apply_torques(&Pair {
                     master: nm[0],
                     slave: nm[1],

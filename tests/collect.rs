@@ -216,12 +216,11 @@ fn the_default_demonstrations_keep_the_stroke_and_the_beat_and_show_figs_4_and_5
 
 #[test]
 fn the_shipped_models_demonstrations_are_collected_again_byte_for_byte() {
-    // scenarios/collect-erased-cells.toml: the default plan with the person who presses
-    // for the count of erased cells, whose demonstrations the shipped model learned from
+    // the default plan (scenarios/collect.toml), whose demonstrations the shipped model
+    // learned from
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = temp_dir("collect-erased-cells").join("d");
-    let plan = root.join("scenarios/collect-erased-cells.toml");
-    let out = collect(&dir, &["--scenario", plan.to_str().expect("utf8")]);
+    let dir = temp_dir("collect-shipped").join("d");
+    let out = collect(&dir, &[]);
     assert!(
         out.status.success(),
         "{}",
@@ -231,8 +230,23 @@ fn the_shipped_models_demonstrations_are_collected_again_byte_for_byte() {
     assert_eq!(
         policies::dataset::fingerprint(&dir).expect("fingerprint"),
         config.dataset.fingerprint,
-        "the plan no longer writes the shipped model's training data (its manifest names \
-         the software version: a version bump changes it too)"
+        "the default plan no longer writes the shipped model's training data (its manifest \
+         names the software version: a version bump changes it too)"
+    );
+}
+
+#[test]
+fn the_person_who_presses_for_the_count_overshoots_and_eases_off() {
+    // scenarios/collect-erased-cells.toml: the default plan with the person who presses
+    // for the count of erased cells
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("collect-erased-cells").join("d");
+    let plan = root.join("scenarios/collect-erased-cells.toml");
+    let out = collect(&dir, &["--scenario", plan.to_str().expect("utf8")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
     // this person overshoots the press for the count (0.6–0.8 N) and eases off once the
     // line is gone, so their torque does not grow towards the fastest strokes (docs/demonstrations.md)

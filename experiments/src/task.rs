@@ -21,8 +21,8 @@ pub fn scenarios_dir() -> PathBuf {
     sim::data_root().join("scenarios")
 }
 
-/// The shipped default model (trained by the pipeline on the demonstrations of
-/// `scenarios/collect-erased-cells.toml`, which its config records).
+/// The shipped default model (what the default pipeline trains on the default
+/// demonstrations, `scenarios/collect.toml`, which its config records).
 pub fn default_model_dir() -> PathBuf {
     sim::assets_dir().join("model")
 }

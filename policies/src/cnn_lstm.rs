@@ -435,40 +435,67 @@ impl CnnLstm {
         lstm.states_to_tensor(&states)
     }
 
-    /// The recurrent state for step-by-step inference, with `W_hh` of each layer copied
-    /// out once.
+    /// The recurrent state for step-by-step inference, with the network's weights
+    /// copied out once into plain arrays ([`Stepper`]).
     pub fn stepper(&self) -> candle_core::Result<Stepper> {
-        let mut w_hh = Vec::new();
+        let vec = |name: &str| -> candle_core::Result<Vec<f32>> {
+            self.p(name)?.flatten_all()?.to_vec1::<f32>()
+        };
+        let mut layers = Vec::new();
         for l in 0..self.cfg.layers {
-            w_hh.push(
-                self.p(&format!("lstm.{l}.weight_hh"))?
-                    .flatten_all()?
-                    .to_vec1::<f32>()?,
-            );
+            let b_ih = vec(&format!("lstm.{l}.bias_ih"))?;
+            let b_hh = vec(&format!("lstm.{l}.bias_hh"))?;
+            layers.push(StepLayer {
+                w_ih: vec(&format!("lstm.{l}.weight_ih"))?,
+                bias: b_ih.iter().zip(&b_hh).map(|(a, b)| a + b).collect(),
+                w_hh: vec(&format!("lstm.{l}.weight_hh"))?,
+                state: LstmState::new(self.cfg.hidden),
+            });
         }
+        let c = self.cfg.conv_channels;
+        let features = c * self.cfg.conv_len() + INPUTS - SLAVE_VALUES;
         Ok(Stepper {
-            states: (0..self.cfg.layers)
-                .map(|_| LstmState::new(self.cfg.hidden))
-                .collect(),
-            w_hh,
+            cfg: self.cfg,
+            conv_w: vec("conv.weight")?,
+            conv_b: vec("conv.bias")?,
+            bn_mean: vec("bn.running_mean")?,
+            bn_var: vec("bn.running_var")?,
+            bn_weight: vec("bn.weight")?,
+            bn_bias: vec("bn.bias")?,
+            layers,
+            head_w: vec("head.weight")?,
+            head_b: vec("head.bias")?,
+            features: vec![0.0; features],
+            xproj: vec![0.0; 4 * self.cfg.hidden],
         })
     }
 
     /// One step: normalised input (10) → normalised prediction (9), advancing `state`.
-    /// Batch norm uses its running statistics.
+    /// Batch norm uses its running statistics. Plain loops over the weights the
+    /// [`Stepper`] holds: no tensor is built, nothing is allocated.
     pub fn step(
+        &self,
+        state: &mut Stepper,
+        x: &[f32; INPUTS],
+    ) -> candle_core::Result<[f32; TARGETS]> {
+        Ok(state.step(x))
+    }
+
+    /// [`CnnLstm::step`] through Candle's ops, as the training graph computes it (the
+    /// reference the plain step is tested against; it advances `state` the same way).
+    pub fn step_with_candle(
         &self,
         state: &mut Stepper,
         x: &[f32; INPUTS],
     ) -> candle_core::Result<[f32; TARGETS]> {
         let xt = Tensor::from_slice(x, (1, INPUTS), &Device::Cpu)?;
         let mut h = self.features_ops(&xt, false)?;
-        for l in 0..self.cfg.layers {
+        for (l, layer) in state.layers.iter_mut().enumerate() {
             let xproj = self
                 .input_projection(l, &h)?
                 .flatten_all()?
                 .to_vec1::<f32>()?;
-            let hl = state.states[l].step(&xproj, &state.w_hh[l]);
+            let hl = layer.state.step(&xproj, &layer.w_hh);
             h = Tensor::from_slice(hl, (1, self.cfg.hidden), &Device::Cpu)?;
         }
         let y = self.head(&h)?.flatten_all()?.to_vec1::<f32>()?;
@@ -501,19 +528,103 @@ pub enum LstmImpl {
     CandleNn,
 }
 
-/// The recurrent state of a [`CnnLstm`] between 20 ms steps.
+/// One LSTM layer of a [`Stepper`]: its weights and its recurrent state.
+#[derive(Debug, Clone)]
+struct StepLayer {
+    /// `W_ih`, `[4H, in]` row-major.
+    w_ih: Vec<f32>,
+    /// `b_ih + b_hh`.
+    bias: Vec<f32>,
+    /// `W_hh`, `[4H, H]` row-major.
+    w_hh: Vec<f32>,
+    state: LstmState,
+}
+
+/// The recurrent state of a [`CnnLstm`] between 20 ms steps, with the network's
+/// weights copied out of their tensors once, so a step is plain arithmetic on
+/// slices: the convolution over the joints, batch norm with its running statistics,
+/// ReLU, the LSTM layers (the fused op's own kernels) and the head, in the order and
+/// precision (`f32`) of the Candle graph. Differences from [`CnnLstm::step_with_candle`]
+/// are those of summation order, within 10⁻⁵ of the normalised outputs (tested).
 #[derive(Debug, Clone)]
 pub struct Stepper {
-    states: Vec<LstmState>,
-    w_hh: Vec<Vec<f32>>,
+    cfg: CnnLstmConfig,
+    conv_w: Vec<f32>,
+    conv_b: Vec<f32>,
+    bn_mean: Vec<f32>,
+    bn_var: Vec<f32>,
+    bn_weight: Vec<f32>,
+    bn_bias: Vec<f32>,
+    layers: Vec<StepLayer>,
+    head_w: Vec<f32>,
+    head_b: Vec<f32>,
+    /// Scratch: the feature block's output and the frequency command.
+    features: Vec<f32>,
+    /// Scratch: a layer's input projection.
+    xproj: Vec<f32>,
 }
 
 impl Stepper {
     /// Back to the zero state (a new trial).
     pub fn reset(&mut self) {
-        for s in &mut self.states {
-            s.reset();
+        for l in &mut self.layers {
+            l.state.reset();
         }
+    }
+
+    fn step(&mut self, x: &[f32; INPUTS]) -> [f32; TARGETS] {
+        let (c, k, len) = (self.cfg.conv_channels, self.cfg.kernel, self.cfg.conv_len());
+        let eps = BN_EPS as f32;
+        // the slave's values as [UNITS, JOINTS]; each output position p sees joints
+        // p..p+k of every unit
+        for ch in 0..c {
+            let w = &self.conv_w[ch * UNITS * k..(ch + 1) * UNITS * k];
+            let scale = (self.bn_var[ch] + eps).sqrt();
+            for p in 0..len {
+                let mut acc = 0.0f32;
+                for u in 0..UNITS {
+                    for j in 0..k {
+                        acc += x[u * JOINTS + p + j] * w[u * k + j];
+                    }
+                }
+                let y = ((acc + self.conv_b[ch] - self.bn_mean[ch]) / scale) * self.bn_weight[ch]
+                    + self.bn_bias[ch];
+                self.features[ch * len + p] = y.max(0.0);
+            }
+        }
+        let nf = c * len;
+        self.features[nf..].copy_from_slice(&x[SLAVE_VALUES..]);
+        let mut input: &[f32] = &self.features;
+        for layer in &mut self.layers {
+            let n_in = input.len();
+            self.xproj.copy_from_slice(&layer.bias);
+            crate::lstm::gemm(
+                1,
+                self.xproj.len(),
+                n_in,
+                input,
+                false,
+                &layer.w_ih,
+                true,
+                1.0,
+                &mut self.xproj,
+            );
+            input = layer.state.step(&self.xproj, &layer.w_hh);
+        }
+        let mut out = [0.0f32; TARGETS];
+        out.copy_from_slice(&self.head_b);
+        crate::lstm::gemm(
+            1,
+            TARGETS,
+            input.len(),
+            input,
+            false,
+            &self.head_w,
+            true,
+            1.0,
+            &mut out,
+        );
+        out
     }
 }
 
@@ -649,6 +760,20 @@ mod tests {
             },
         ] {
             let net = CnnLstm::init(cfg, &mut rng).expect("init");
+            // batch norm's statistics and affine away from their initial 0, 1, 1, 0,
+            // so the step's use of each is checked
+            for (name, v) in [
+                ("bn.running_mean", 0.3f32),
+                ("bn.running_var", 2.5),
+                ("bn.weight", 0.7),
+                ("bn.bias", -0.2),
+            ] {
+                let var = &net.vars[name];
+                let n = var.as_tensor().elem_count();
+                let vals: Vec<f32> = (0..n).map(|i| v * (1.0 + 0.1 * i as f32)).collect();
+                var.set(&Tensor::from_vec(vals, var.as_tensor().dims(), &Device::Cpu).expect("t"))
+                    .expect("set");
+            }
             let inputs = tiny_input(60);
             let x = Tensor::from_vec(inputs.concat(), (1, 60, INPUTS), &Device::Cpu).expect("x");
             let whole = net
@@ -660,14 +785,24 @@ mod tests {
                 .and_then(|y| y.flatten_all()?.to_vec1::<f32>())
                 .expect("candle-nn");
             let mut st = net.stepper().expect("stepper");
+            let mut through_candle = net.stepper().expect("stepper");
             for (t, xt) in inputs.iter().enumerate() {
                 let y = net.step(&mut st, xt).expect("step");
+                let yc = net
+                    .step_with_candle(&mut through_candle, xt)
+                    .expect("step through candle");
                 for j in 0..TARGETS {
                     let w = whole[t * TARGETS + j];
                     assert!(
                         (y[j] - w).abs() < 1e-5,
                         "{cfg:?} step {t} output {j}: {} vs {w}",
                         y[j]
+                    );
+                    assert!(
+                        (yc[j] - y[j]).abs() < 1e-5,
+                        "{cfg:?} step {t} output {j}: plain {} vs candle ops {}",
+                        y[j],
+                        yc[j]
                     );
                     assert!(
                         (stock[t * TARGETS + j] - w).abs() < 1e-5,

@@ -283,3 +283,34 @@ fn slow_strokes_meet_more_friction_than_medium_ones() {
         "RMS friction {slow:.3} N at 0.61 Hz vs {medium:.3} N at 1.22 Hz"
     );
 }
+
+#[test]
+fn a_line_placed_at_one_height_stays_above_the_same_point_of_the_desk() {
+    let at = |height_m: f64, placed: Option<f64>| {
+        let mut p = erase_params();
+        p.paper_height_m = height_m;
+        p.line.placed_at_height_m = placed;
+        Eraser::new(p, REACH).expect("layout").line_radius_m()
+    };
+    // following the paper: the nominal posture's contact radius, which grows with the
+    // height (the forearm swings out to meet a higher paper)
+    let (low, mid, high) = (at(0.035, None), at(0.056, None), at(0.076, None));
+    assert!(low < mid && mid < high, "{low} {mid} {high}");
+    assert!(high - low > 0.02, "the radius moves {} m", high - low);
+    // placed: the same radius at every height, the one the nominal posture meets at
+    // the placement height
+    for h in [0.035, 0.047, 0.056, 0.069, 0.076] {
+        assert_eq!(at(h, Some(0.056)), mid, "at {h} m");
+    }
+    // validated like a paper height
+    let mut s =
+        Scenario::load(&crate::assets_dir().join("../scenarios/erase.toml")).expect("scenario");
+    if let Scenario::Erase { erase, .. } = &mut s {
+        erase.line.placed_at_height_m = Some(0.5);
+    }
+    let err = s.validate().expect_err("0.5 m is no paper height");
+    assert!(
+        err.to_string().contains("erase.line.placed_at_height_m"),
+        "{err}"
+    );
+}

@@ -36,11 +36,17 @@ pub struct LineParams {
     /// Width of the graphite band \[m\].
     pub width_m: f64,
     /// Upper-arm elevation of the demonstrations' nominal posture \[rad\]: the line is
-    /// drawn where the eraser touches the paper in that posture, so its radius follows
-    /// the paper height.
+    /// drawn where the eraser touches the paper in that posture.
     pub nominal_shoulder_rad: f64,
     /// Side of a paper cell \[m\].
     pub cell_m: f64,
+    /// Where the line lies when the paper is raised or lowered \[m\]: given, the plate
+    /// stands on books above one point of the desk, so the line stays where the
+    /// nominal posture touches a paper at this height, whatever the paper's height
+    /// (the paper's setup); absent, the line follows the paper height, drawn where
+    /// the nominal posture touches it at every height.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placed_at_height_m: Option<f64>,
 }
 
 /// Archard/Preston wear of graphite: `Δg = k·(p − p_th)⁺·Δs` for each cell under the
@@ -139,13 +145,16 @@ pub struct Eraser {
 
 impl Eraser {
     /// Lays out the paper, plate and line for an arm of the given reach. The plate and
-    /// the line are centred on the nominal contact radius at this height.
+    /// the line are centred on the nominal posture's contact radius at this height, or
+    /// at `line.placed_at_height_m` when given.
     pub fn new(params: EraseParams, reach: ArmReach) -> Result<Self, EnvironmentError> {
+        let at = params
+            .line
+            .placed_at_height_m
+            .unwrap_or(params.paper_height_m);
         let radius = reach
-            .contact_radius_m(params.line.nominal_shoulder_rad, params.paper_height_m)
-            .ok_or(EnvironmentError::PaperOutOfReach {
-                height_m: params.paper_height_m,
-            })?;
+            .contact_radius_m(params.line.nominal_shoulder_rad, at)
+            .ok_or(EnvironmentError::PaperOutOfReach { height_m: at })?;
         let cell = params.line.cell_m;
         let [hx, hy] = params.plate_half_size_m;
         let plate_center_m = [radius, 0.0];

@@ -211,6 +211,14 @@ impl Scenario {
                     l.nominal_shoulder_rad.abs() <= 1.2,
                     "|θ2| ≤ 1.2 rad",
                 )?;
+                if let Some(h) = l.placed_at_height_m {
+                    check(
+                        "erase.line.placed_at_height_m",
+                        h,
+                        (0.02..=0.09).contains(&h),
+                        "2–9 cm above the desk, as a paper height",
+                    )?;
+                }
                 let w = &e.wear;
                 check(
                     "erase.wear.coefficient_per_pa_m",

@@ -269,3 +269,46 @@ fn a_policy_step_of_the_shipped_model_reads_nothing() {
         .expect("Linux reports /proc/self/io");
     assert!(reads < 0.01, "{reads} read system calls per policy step");
 }
+
+/// `bench --what all` reports every figure with the machine it ran on, and says why the
+/// PyTorch anchor is missing when it is.
+#[test]
+fn bench_all_reports_every_figure_and_the_machine() {
+    let v = json(&simbench(&[
+        "bench",
+        "--what",
+        "all",
+        "--reps",
+        "1",
+        "--duration-s",
+        "1",
+        "--json",
+    ]));
+    assert!(
+        v["machine"]["logical_cores"]
+            .as_u64()
+            .is_some_and(|n| n >= 1),
+        "{v}"
+    );
+    assert!(v["machine"]["cpu"].is_string());
+    assert!(
+        v["sim"]["us_per_tick"].as_f64().is_some_and(|t| t > 0.0),
+        "{v}"
+    );
+    for key in ["policy", "policy_model"] {
+        assert!(
+            v[key]["p99_us"].as_f64().is_some_and(|t| t > 0.0),
+            "{key}: {v}"
+        );
+    }
+    assert!(
+        v["trial"]["wall_s"].as_f64().is_some_and(|t| t > 0.0),
+        "{v}"
+    );
+    assert_eq!(v["train"]["runs"].as_array().map(Vec::len), Some(2), "{v}");
+    let anchor = &v["pytorch"];
+    assert!(
+        anchor["output"].is_string() || anchor["skipped"].is_string(),
+        "{anchor}"
+    );
+}

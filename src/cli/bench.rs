@@ -7,7 +7,9 @@ use super::*;
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub(super) struct BenchArgs {
-    /// What to time: the simulated bilateral loop, a training mini-batch, or a policy step.
+    /// What to time: the simulated bilateral loop, a training mini-batch, a policy
+    /// step, or all of them with the machine they ran on (and PyTorch's training
+    /// mini-batch beside ours, when PyTorch is installed).
     #[arg(long, value_enum, default_value = "sim")]
     what: BenchWhat,
     /// Timed mini-batches (--what train).
@@ -38,30 +40,172 @@ pub(super) enum BenchWhat {
     Train,
     /// One 20 ms policy step on one core.
     Policy,
+    /// Every figure above, the machine, the shipped ensemble's step, a whole `erase`
+    /// trial, and the PyTorch anchor (`scripts/bench_pytorch.py`) when it can run.
+    All,
 }
 
 pub(super) fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
-    match args.what {
-        BenchWhat::Sim => {}
-        BenchWhat::Train => return run_bench_train(&args),
-        BenchWhat::Policy => return run_bench_policy(&args),
+    let parts = match args.what {
+        BenchWhat::Sim => vec![bench_sim(&args)?],
+        BenchWhat::Train => vec![bench_train(&args)?],
+        BenchWhat::Policy => vec![bench_policy(args.model.as_deref())?],
+        BenchWhat::All => vec![
+            ("machine", machine(), machine_text()),
+            bench_sim(&args)?,
+            bench_policy(None)?,
+            bench_policy(Some(&experiments::task::default_model_dir()))?,
+            bench_trial()?,
+            bench_train(&args)?,
+            pytorch_anchor(&args),
+        ],
+    };
+    if args.json {
+        let v: serde_json::Map<String, serde_json::Value> = parts
+            .into_iter()
+            .map(|(k, v, _)| (k.to_owned(), v))
+            .collect();
+        // one figure alone prints as before: its own object
+        let out = if args.what == BenchWhat::All {
+            serde_json::Value::Object(v)
+        } else {
+            v.into_iter().next().map(|(_, v)| v).unwrap_or_default()
+        };
+        emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))
+    } else {
+        emit(&parts.into_iter().map(|(_, _, t)| t).collect::<String>())
     }
+}
+
+/// One benchmark's result: its key in `--json`, the JSON, the text.
+type Part = (&'static str, serde_json::Value, String);
+
+/// The machine the figures ran on: CPU model, logical cores, OS.
+fn machine() -> serde_json::Value {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    serde_json::json!({
+        "cpu": cpu,
+        "logical_cores": cores,
+        "os": std::env::consts::OS,
+        "arch": std::env::consts::ARCH,
+        "simbench": env!("CARGO_PKG_VERSION"),
+    })
+}
+
+fn machine_text() -> String {
+    let m = machine();
+    format!(
+        "machine: {} ({} logical cores, {} {}), simbench {}\n",
+        m["cpu"].as_str().unwrap_or("unknown"),
+        m["logical_cores"],
+        m["os"].as_str().unwrap_or(""),
+        m["arch"].as_str().unwrap_or(""),
+        m["simbench"].as_str().unwrap_or("")
+    )
+}
+
+fn bench_sim(args: &BenchArgs) -> anyhow::Result<Part> {
     if !(args.duration_s > 0.0 && args.duration_s <= 3600.0) {
         bail!("--duration-s {}: expected (0, 3600] s", args.duration_s);
     }
     let device = args.device.load()?;
     let r = experiments::bench::bilateral_loop(&device, args.duration_s)?;
-    if args.json {
-        emit(&format!("{}\n", serde_json::to_string_pretty(&r)?))
-    } else {
-        emit(&format!(
-            "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)\n",
-            r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
-        ))
+    let text = format!(
+        "two-arm bilateral loop: {:.1} simulated s in {:.2} wall s on one core = {:.0}× real time ({:.1} µs per 1 ms tick)\n",
+        r.simulated_s, r.wall_s, r.real_time_factor, r.us_per_tick
+    );
+    Ok(("sim", serde_json::to_value(&r)?, text))
+}
+
+/// A whole default `erase` trial of the shipped model in this process (model load,
+/// rig, 15 s of simulation; process start excluded), the best of three.
+fn bench_trial() -> anyhow::Result<Part> {
+    let scenario = sim::Scenario::load(&experiments::task::scenarios_dir().join("erase.toml"))?;
+    let device = sim::DeviceParams::load(&sim::assets_dir().join("touch.toml"))?;
+    let policy = experiments::task::PolicyChoice::Nn(experiments::task::default_model_dir());
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let cache = experiments::task::DriverCache::for_policies([&policy]);
+        let t = std::time::Instant::now();
+        experiments::task::run(
+            &scenario,
+            &device,
+            &policy,
+            experiments::task::ScriptParams {
+                amplitude_rad: experiments::STROKE_AMPLITUDE_RAD,
+                press_force_n: 0.5,
+            },
+            0,
+            &cache,
+            &mut experiments::observe::Unobserved,
+        )?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    let text = format!(
+        "one erasing trial of the shipped model ({:.0} s simulated, model load included, process start not): {best:.3} s wall (best of 3; target with process start < 0.15 s)\n",
+        scenario.duration_s()
+    );
+    Ok((
+        "trial",
+        serde_json::json!({ "wall_s": best, "simulated_s": scenario.duration_s() }),
+        text,
+    ))
+}
+
+/// `scripts/bench_pytorch.py` at the same thread count, when PyTorch and the script
+/// are here; otherwise why not.
+fn pytorch_anchor(args: &BenchArgs) -> Part {
+    let script = sim::build_root().join("scripts/bench_pytorch.py");
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let skipped = |why: String| {
+        (
+            "pytorch",
+            serde_json::json!({ "skipped": why }),
+            format!("PyTorch anchor: skipped ({why})\n"),
+        )
+    };
+    if !script.is_file() {
+        return skipped(format!("{} is not here", script.display()));
+    }
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .args([
+            "--threads",
+            &threads.to_string(),
+            "--reps",
+            &args.reps.to_string(),
+        ])
+        .output();
+    match out {
+        Ok(o) if o.status.success() => {
+            let text = String::from_utf8_lossy(&o.stdout).into_owned();
+            (
+                "pytorch",
+                serde_json::json!({ "output": text }),
+                format!("PyTorch anchor (scripts/bench_pytorch.py, {threads} threads):\n{text}"),
+            )
+        }
+        Ok(o) => skipped(
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("it failed")
+                .to_owned(),
+        ),
+        Err(e) => skipped(format!("python3: {e}")),
     }
 }
 
-pub(super) fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
+fn bench_train(args: &BenchArgs) -> anyhow::Result<Part> {
     use policies::cnn_lstm::{CnnLstmConfig, LstmImpl};
     if args.reps == 0 {
         bail!("--reps 0: expected at least one timed mini-batch");
@@ -93,18 +237,11 @@ pub(super) fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
     let peak_mib = experiments::bench::peak_rss_mib();
     // paper scale: 1500 epochs of ⌈(21 × 20 sequences × 675 training steps) / (100 × 300)⌉ batches
     let batches = 1500.0 * (21.0f64 * 20.0 * 675.0 / 30000.0).ceil();
-    if args.json {
-        let v: Vec<_> = rows
-            .iter()
-            .map(|(c, t)| serde_json::json!({ "architecture": c, "timing": t, "paper_scale_min": batches * t.total_ms / 60e3 }))
-            .collect();
-        return emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(
-                &serde_json::json!({ "threads": threads, "peak_rss_mib": peak_mib, "runs": v })
-            )?
-        ));
-    }
+    let v: Vec<_> = rows
+        .iter()
+        .map(|(c, t)| serde_json::json!({ "architecture": c, "timing": t, "paper_scale_min": batches * t.total_ms / 60e3 }))
+        .collect();
+    let json = serde_json::json!({ "threads": threads, "peak_rss_mib": peak_mib, "runs": v });
     let mut text = format!(
         "training mini-batch 100 × 300 steps, {threads} threads (medians; best: the fastest batch)\n{:<24} {:>10} {:>9} {:>10} {:>8} {:>9} {:>8} {:>11} {:>14}\n",
         "network", "lstm", "fwd ms", "bwd ms", "adam ms", "total ms", "best ms", "samples/s", "1500 epochs"
@@ -124,35 +261,39 @@ pub(super) fn run_bench_train(args: &BenchArgs) -> anyhow::Result<()> {
         );
     }
     text += &format!("peak resident memory {peak_mib:.0} MiB\n");
-    emit(&text)
+    Ok(("train", json, text))
 }
 
-pub(super) fn run_bench_policy(args: &BenchArgs) -> anyhow::Result<()> {
+/// One policy step: of the model in `model`, or of a freshly initialised network of
+/// the default shape.
+fn bench_policy(model: Option<&std::path::Path>) -> anyhow::Result<Part> {
     const STEPS: usize = 20_000;
-    let (t, what) = match &args.model {
+    let (t, what, key) = match model {
         Some(dir) => {
             let mut p = policies::model::CnnLstmPolicy::load(dir)
                 .with_context(|| format!("loading the model in {}", dir.display()))?;
             let what = format!("{}, {} network(s)", dir.display(), p.members());
-            (policies::bench::policy_step(&mut p, STEPS), what)
+            (
+                policies::bench::policy_step(&mut p, STEPS),
+                what,
+                "policy_model",
+            )
         }
         None => (
             policies::bench::inference_step(policies::cnn_lstm::CnnLstmConfig::default(), STEPS),
             "CNN(16)+LSTM(50)".to_string(),
+            "policy",
         ),
     };
     let t = t?;
-    if args.json {
-        emit(&format!("{}\n", serde_json::to_string_pretty(&t)?))
-    } else {
-        emit(&format!(
-            "policy step ({what}, one 20 ms step, {} steps): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (budget 20 ms, target p99 < 100 µs); {} read system calls per step\n",
-            t.steps,
-            t.p50_us,
-            t.p99_us,
-            t.max_us,
-            t.read_syscalls_per_step
-                .map_or("unknown".to_string(), |r| format!("{r:.2}"))
-        ))
-    }
+    let text = format!(
+        "policy step ({what}, one 20 ms step, {} steps): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (budget 20 ms, target p99 < 100 µs); {} read system calls per step\n",
+        t.steps,
+        t.p50_us,
+        t.p99_us,
+        t.max_us,
+        t.read_syscalls_per_step
+            .map_or("unknown".to_string(), |r| format!("{r:.2}"))
+    );
+    Ok((key, serde_json::to_value(&t)?, text))
 }

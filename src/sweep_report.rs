@@ -137,38 +137,19 @@ pub fn write(
                 }
             })
             .collect();
-        // each height a little to the side, so coinciding rates stay apart
-        let n = by_h.len() as f64;
-        let shift = |i: usize| 0.012 * (i as f64 - (n - 1.0) / 2.0);
-        let lines: Vec<Vec<(f64, f64)>> = by_h
-            .values()
-            .enumerate()
-            .map(|(i, v)| v.iter().map(|p| (p.0 + shift(i), p.1)).collect())
-            .collect();
-        let bars: Vec<Vec<(f64, f64, f64)>> = by_h
-            .values()
-            .enumerate()
-            .map(|(i, v)| v.iter().map(|p| (p.0 + shift(i), p.2, p.3)).collect())
-            .collect();
-        let series: Vec<Series> = lines
+        let groups: Vec<(&str, &SuccessPoints)> = labels
             .iter()
-            .zip(&labels)
-            .map(|(xy, l)| Series { label: l, xy })
+            .map(String::as_str)
+            .zip(by_h.values())
             .collect();
         let name = format!("success_{}", m.replace([':', '/'], "_"));
-        plot::line_plot_with_bars(
-            &series,
-            &bars,
-            &format!(
-                "Success rate, {m} (bars: Wilson 95 % intervals, {} trials each)",
-                grid.trials
-            ),
-            "frequency command [Hz]",
-            "success [%]",
-            &out.join(format!("{name}.png")),
-            &out.join(format!("{name}.svg")),
+        md += &success_figure(
+            &groups,
+            &format!("Success rate, {m}"),
+            grid.trials,
+            out,
+            &name,
         )?;
-        md += &format!("![{name}]({name}.png)\n\n");
     }
     // the paper's layout (Figs. 13–17, 20): one figure per height (the cucumber's one),
     // the methods side by side
@@ -179,23 +160,8 @@ pub fn write(
             "### The methods side by side\n\n"
         };
         for (h, methods) in &per_height {
-            let n = methods.len() as f64;
-            let shift = |i: usize| 0.012 * (i as f64 - (n - 1.0) / 2.0);
-            let lines: Vec<Vec<(f64, f64)>> = methods
-                .iter()
-                .enumerate()
-                .map(|(i, (_, v))| v.iter().map(|p| (p.0 + shift(i), p.1)).collect())
-                .collect();
-            let bars: Vec<Vec<(f64, f64, f64)>> = methods
-                .iter()
-                .enumerate()
-                .map(|(i, (_, v))| v.iter().map(|p| (p.0 + shift(i), p.2, p.3)).collect())
-                .collect();
-            let series: Vec<Series> = lines
-                .iter()
-                .zip(methods)
-                .map(|(xy, (m, _))| Series { label: m, xy })
-                .collect();
+            let groups: Vec<(&str, &SuccessPoints)> =
+                methods.iter().map(|(m, v)| (m.as_str(), v)).collect();
             let (name, what) = if grid.task == "erase" {
                 (
                     format!("success_at_{h}cm"),
@@ -212,19 +178,7 @@ pub fn write(
                     format!("Cucumber at {h} cm: success rate"),
                 )
             };
-            plot::line_plot_with_bars(
-                &series,
-                &bars,
-                &format!(
-                    "{what} (bars: Wilson 95 % intervals, {} trials each)",
-                    grid.trials
-                ),
-                "frequency command [Hz]",
-                "success [%]",
-                &out.join(format!("{name}.png")),
-                &out.join(format!("{name}.svg")),
-            )?;
-            md += &format!("![{name}]({name}.png)\n\n");
+            md += &success_figure(&groups, &what, grid.trials, out, &name)?;
         }
     }
     // the overview: every command × height, per method
@@ -443,6 +397,45 @@ fn working_area_lines_rad(base: &sim::Scenario) -> Vec<f64> {
         }
         sim::Scenario::Slice { .. } => Vec::new(),
     }
+}
+
+/// Draws the success rate of each `(label, points)` group against the command, with its
+/// Wilson intervals, each group a little to the side so coinciding rates stay apart,
+/// as `OUT/name.{png,svg}`; returns the report's line for it.
+fn success_figure(
+    groups: &[(&str, &SuccessPoints)],
+    what: &str,
+    trials: usize,
+    out: &Path,
+    name: &str,
+) -> anyhow::Result<String> {
+    let n = groups.len() as f64;
+    let shift = |i: usize| 0.012 * (i as f64 - (n - 1.0) / 2.0);
+    let lines: Vec<Vec<(f64, f64)>> = groups
+        .iter()
+        .enumerate()
+        .map(|(i, (_, v))| v.iter().map(|p| (p.0 + shift(i), p.1)).collect())
+        .collect();
+    let bars: Vec<Vec<(f64, f64, f64)>> = groups
+        .iter()
+        .enumerate()
+        .map(|(i, (_, v))| v.iter().map(|p| (p.0 + shift(i), p.2, p.3)).collect())
+        .collect();
+    let series: Vec<Series> = lines
+        .iter()
+        .zip(groups)
+        .map(|(xy, (label, _))| Series { label, xy })
+        .collect();
+    plot::line_plot_with_bars(
+        &series,
+        &bars,
+        &format!("{what} (bars: Wilson 95 % intervals, {trials} trials each)"),
+        "frequency command [Hz]",
+        "success [%]",
+        &out.join(format!("{name}.png")),
+        &out.join(format!("{name}.svg")),
+    )?;
+    Ok(format!("![{name}]({name}.png)\n\n"))
 }
 
 /// (command, success %, Wilson low %, high %) per frequency command.

@@ -8,6 +8,7 @@ mod interrupt;
 mod policy;
 mod record;
 mod relocate;
+mod study;
 mod sweep;
 mod tasks;
 mod teleop;

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# The default pipeline over several training seeds: for each seed, `train --seed S` on
+# the default demonstrations, `select --ensemble 5`, and the evaluation sweep of that
+# ensemble against motion copying; then one table of every seed's rates, their mean and
+# the worst. Each seed is independent, so the same script runs
+#
+#   on one machine:      scripts/study.sh                  (seeds one after another)
+#   as a SLURM array:    sbatch --array=0-4 scripts/study.sh   (one seed per array task;
+#                        SLURM_ARRAY_TASK_ID picks the seed from SEEDS), then, once every
+#                        task has finished: scripts/study.sh report
+#
+# Settings (environment): SEEDS (default "0 1 2 3 4": the seed of array task k is the
+# k-th), OUT (default out/study), SIMBENCH (the binary; default target/release/simbench),
+# EPOCHS (default 1500), CHECKPOINT_EVERY (default 50), ENSEMBLE (snapshots in the
+# ensemble; default 5), SWEEP_TRIALS (default: the
+# grid's 3), SELECT_GRID and SWEEP_GRID (default: the shipped grids), JOBS (threads per
+# task; default: what the machine has). The demonstrations are collected once, by the
+# first task that finds them missing (a lock makes concurrent tasks wait), in OUT/demos.
+# One seed's run takes about 25 minutes on 2 cores.
+#SBATCH --job-name=simbench-study
+#SBATCH --cpus-per-task=2
+#SBATCH --time=01:00:00
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${SIMBENCH:-$root/target/release/simbench}
+out=${OUT:-$root/out/study}
+read -r -a seeds <<< "${SEEDS:-0 1 2 3 4}"
+epochs=${EPOCHS:-1500}
+every=${CHECKPOINT_EVERY:-50}
+ensemble=${ENSEMBLE:-5}
+jobs=${JOBS:-$(nproc)}
+mkdir -p "$out"
+
+demos() {
+    # one collection for every task: the first takes the lock and collects
+    (
+        flock 9
+        if [ ! -f "$out/demos/manifest.json" ]; then
+            "$bin" collect --out "$out/demos" --force > /dev/null
+        fi
+    ) 9> "$out/.demos.lock"
+}
+
+one_seed() {
+    local s=$1 d="$out/seed-$1"
+    demos
+    "$bin" train --data "$out/demos" --out "$d/model" --seed "$s" --epochs "$epochs" \
+        --checkpoint-every "$every" --force > /dev/null
+    "$bin" select --models "$d/model" --out "$d/select" --ensemble "$ensemble" --jobs "$jobs" --force \
+        ${SELECT_GRID:+--grid "$SELECT_GRID"} > /dev/null
+    "$bin" sweep --methods "$d/select/ensemble,motion-copy" --out "$d/sweep" --jobs "$jobs" \
+        --force ${SWEEP_GRID:+--grid "$SWEEP_GRID"} ${SWEEP_TRIALS:+--trials "$SWEEP_TRIALS"} \
+        > /dev/null
+    echo "seed $s: $d/sweep/summary.json"
+}
+
+report() {
+    python3 - "$out" "${seeds[@]}" <<'PY'
+import json, os, sys
+out, seeds = sys.argv[1], sys.argv[2:]
+rows = []
+for s in seeds:
+    path = os.path.join(out, f"seed-{s}", "sweep", "summary.json")
+    if not os.path.isfile(path):
+        print(f"seed {s}: no {path} (not run, or not finished)")
+        continue
+    summary = json.load(open(path))
+    nn = next(m for m in summary["methods"] if m != "motion-copy")
+    mc = summary["methods"]["motion-copy"]
+    heights = list(summary["methods"][nn]["by_height"])
+    rate = lambda r: 100.0 * r["rate"]
+    by_h = [rate(summary["methods"][nn]["by_height"][h]) for h in heights]
+    at_least = all(rate(summary["methods"][nn]["by_height"][h]) >= rate(mc["by_height"][h]) for h in heights)
+    rows.append((s, rate(summary["methods"][nn]["overall"]), by_h, at_least, rate(mc["overall"]), heights))
+if not rows:
+    sys.exit("no seed has finished")
+heights = rows[0][5]
+print("| seed | NN overall | " + " | ".join(f"{h} cm" for h in heights) + " | NN ≥ motion copying at every height | motion copying |")
+print("|---|---|" + "---|" * len(heights) + "---|---|")
+for s, o, by_h, ok, mc, _ in rows:
+    print(f"| {s} | {o:.1f} % | " + " | ".join(f"{x:.0f} %" for x in by_h) + f" | {'yes' if ok else 'no'} | {mc:.1f} % |")
+overall = [r[1] for r in rows]
+print(f"\n{len(rows)} seeds: NN overall mean {sum(overall) / len(overall):.1f} %, worst {min(overall):.1f} %; "
+      f"NN ≥ motion copying at every height in {sum(r[3] for r in rows)} of {len(rows)}")
+PY
+}
+
+case "${1:-}" in
+    report) report; exit 0 ;;
+    "") ;;
+    *) echo "usage: scripts/study.sh [report]" >&2; exit 2 ;;
+esac
+if [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
+    k=$SLURM_ARRAY_TASK_ID
+    if [ "$k" -ge "${#seeds[@]}" ]; then
+        echo "SLURM_ARRAY_TASK_ID=$k: expected 0–$((${#seeds[@]} - 1)), one per seed in SEEDS" >&2
+        exit 2
+    fi
+    one_seed "${seeds[$k]}"
+else
+    for s in "${seeds[@]}"; do one_seed "$s"; done
+    report
+fi

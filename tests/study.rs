@@ -1,0 +1,79 @@
+//! `scripts/study.sh`, the multi-seed study, run as a SLURM array would run it: one
+//! task per seed with `SLURM_ARRAY_TASK_ID` set, then the report.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use crate::util::temp_dir;
+
+fn study(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut cmd = Command::new(root.join("scripts/study.sh"));
+    cmd.args(args)
+        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
+        .env("SEEDS", "3 4")
+        .env("OUT", out)
+        .env("EPOCHS", "2")
+        .env("CHECKPOINT_EVERY", "1")
+        .env("ENSEMBLE", "2")
+        .env("SELECT_GRID", grid)
+        .env("SWEEP_GRID", grid)
+        .env("JOBS", "1")
+        .env_remove("SLURM_ARRAY_TASK_ID");
+    if let Some(k) = task {
+        cmd.env("SLURM_ARRAY_TASK_ID", k);
+    }
+    cmd.output().expect("scripts/study.sh runs")
+}
+
+#[test]
+fn the_study_runs_as_array_tasks_one_seed_each_and_reports_them() {
+    let dir = temp_dir("study");
+    let grid = dir.join("g.toml");
+    std::fs::write(
+        &grid,
+        "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6, 6.9]\ntrials = 1\nseed = 7\nduration_s = 4.0\n",
+    )
+    .expect("grid");
+    let out = dir.join("out");
+    for k in ["0", "1"] {
+        let o = study(&out, &grid, Some(k), &[]);
+        assert!(
+            o.status.success(),
+            "task {k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // each task trained its own seed on the one collection
+    for s in ["3", "4"] {
+        let sweep = out.join(format!("seed-{s}/sweep/summary.json"));
+        assert!(sweep.is_file(), "no {}", sweep.display());
+        let config: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("seed-{s}/model/config.json")))
+                .expect("config"),
+        )
+        .expect("json");
+        assert_eq!(
+            config["training"]["seed"].as_u64(),
+            s.parse().ok(),
+            "{config}"
+        );
+    }
+    assert_ne!(
+        std::fs::read(out.join("seed-3/model/model.safetensors")).expect("weights"),
+        std::fs::read(out.join("seed-4/model/model.safetensors")).expect("weights"),
+        "two seeds, one model"
+    );
+    let report = study(&out, &grid, None, &["report"]);
+    assert!(report.status.success());
+    let table = String::from_utf8_lossy(&report.stdout);
+    assert!(
+        table.contains("| 3 | ") && table.contains("| 4 | "),
+        "{table}"
+    );
+    assert!(table.contains("2 seeds: NN overall mean"), "{table}");
+    // a task beyond the seeds is refused
+    let beyond = study(&out, &grid, Some("2"), &[]);
+    assert_eq!(beyond.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&beyond.stderr).contains("SLURM_ARRAY_TASK_ID=2"));
+}

@@ -262,6 +262,17 @@ impl Recorder {
     }
 }
 
+/// `result`, with `rec` finished first when it is an error: a run that stops (a fault,
+/// Ctrl-C) keeps the recording of what ran until then.
+pub fn finish_on_error<T>(rec: Option<&Recorder>, result: anyhow::Result<T>) -> anyhow::Result<T> {
+    if result.is_err() {
+        if let Some(r) = rec {
+            r.finish();
+        }
+    }
+    result
+}
+
 /// The names of the joint series in the viewer's legends: (arm, entity, per joint).
 const SERIES_NAMES: [(&str, &str, [&str; 3]); 8] = [
     ("master", "theta_rad", ["θm1", "θm2", "θm3"]),

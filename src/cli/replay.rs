@@ -157,16 +157,7 @@ fn run_replay_touch(args: &ReplayArgs) -> anyhow::Result<()> {
     );
     // zero torque before anything else
     let summary = touch::close_rig(rig);
-    let (r, traces) = match result {
-        Ok(done) => done,
-        Err(e) => {
-            // what was recorded until the stop is kept
-            if let Some(rec) = &rec {
-                rec.finish();
-            }
-            return Err(e);
-        }
-    };
+    let (r, traces) = record::finish_on_error(rec.as_ref(), result)?;
     replay_figures(&traces, &args.out, r.label_freq_hz, entry.height_m)?;
     if let Some(rec) = &rec {
         rec.describe("run/result", "simbench replay", &serde_json::to_value(&r)?)?;

@@ -254,15 +254,7 @@ pub(super) fn run_sweep_touch(a: &SweepArgs, grid: &SweepGrid) -> anyhow::Result
         // a fault stops the trial with an error (the judged trials are on disk); what
         // the rig logged and rode through (a missed tick) is in its summary line; the
         // recording keeps what ran
-        let (log, _) = match result {
-            Ok(done) => done,
-            Err(e) => {
-                if let Some(r) = &rec {
-                    r.finish();
-                }
-                return Err(e);
-            }
-        };
+        let (log, _) = record::finish_on_error(rec.as_ref(), result)?;
         if !summary.trips.is_empty() {
             eprintln!(
                 "sweep: the rig logged {} event(s) during the trial (above); judge it as you saw it",

@@ -269,15 +269,7 @@ fn run_task_touch(
     );
     // zero torque before anything else
     let summary = touch::close_rig(rig);
-    let (log, policy_timing) = match result {
-        Ok(done) => done,
-        Err(e) => {
-            if let Some(r) = &rec {
-                r.finish();
-            }
-            return Err(e);
-        }
-    };
+    let (log, policy_timing) = record::finish_on_error(rec.as_ref(), result)?;
     if let Some(p) = &args.trace {
         log.write_csv(p, 1)?;
     }

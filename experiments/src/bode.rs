@@ -77,7 +77,8 @@ fn measure_sim(cfg: &BodeConfig, device: &DeviceParams, freq_hz: f64) -> anyhow:
             slave: cfg.pose_rad,
         },
         cfg.seed,
-    )?;
+    )?
+    .without_master();
     let mut lp = SlaveLoop::new(rig)?;
     measure(&mut lp, cfg, freq_hz, &mut crate::observe::Unobserved)
 }

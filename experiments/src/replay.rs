@@ -125,7 +125,8 @@ where
                   commands: &dyn Fn(usize) -> JointState,
                   ticks: usize|
      -> anyhow::Result<(Vec<JointState>, f64)> {
-        let rig = tasks::eraser_rig(device.clone(), &params, seed.wrapping_add(1))?;
+        let rig =
+            tasks::eraser_rig(device.clone(), &params, seed.wrapping_add(1))?.without_master();
         let mut obs = observer(prefix);
         TickObserver::on_start(&mut obs, &rig)?;
         let mut lp = SlaveLoop::new(rig)?;

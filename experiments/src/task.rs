@@ -350,7 +350,7 @@ pub fn run(
     let (freq, duration) = (scenario.freq_hz(), scenario.duration_s());
     match scenario {
         Scenario::Erase { erase, .. } => {
-            let rig = tasks::eraser_rig(device.clone(), erase, seed)?;
+            let rig = tasks::eraser_rig(device.clone(), erase, seed)?.without_master();
             let reach = reach_of(&rig.arms().slave.geometry);
             let mut driver = driver(policy, cache, device, freq, || {
                 scripted(&reach, erase.line.nominal_shoulder_rad, freq, script)
@@ -371,7 +371,7 @@ pub fn run(
             ))
         }
         Scenario::Slice { slice, .. } => {
-            let rig = tasks::slicer_rig(device.clone(), slice, seed)?;
+            let rig = tasks::slicer_rig(device.clone(), slice, seed)?.without_master();
             let reach = reach_of(&rig.arms().slave.geometry);
             let mut driver = driver(policy, cache, device, freq, || {
                 scripted(&reach, slice.nominal_shoulder_rad, freq, script)

@@ -100,7 +100,9 @@ impl<E: Environment> Simulated for SimRig<E> {
             }
         };
         Pair {
-            master: pose(&self.arms().master),
+            master: self
+                .absent_master_pose()
+                .unwrap_or_else(|| pose(&self.arms().master)),
             slave: pose(&self.arms().slave),
         }
     }

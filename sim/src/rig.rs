@@ -43,6 +43,18 @@ pub struct SimRig<E = ()> {
     applied_torque_nm: Pair<[f64; NUM_JOINTS]>,
     tool_collider: Option<ColliderHandle>,
     tick: u64,
+    /// Every body of the master's URDF (for [`SimRig::without_master`]).
+    master_bodies: Vec<RigidBodyHandle>,
+    /// `Some` once the master has left the world.
+    absent_master: Option<AbsentMaster>,
+}
+
+/// What an absent master reports: where it was when it left the world.
+#[derive(Debug, Clone, Copy)]
+struct AbsentMaster {
+    encoder_rad: [f64; NUM_JOINTS],
+    true_rad: [f64; NUM_JOINTS],
+    pose: crate::ArmPose,
 }
 
 impl<E> std::fmt::Debug for SimRig<E> {
@@ -80,7 +92,7 @@ impl SimRig {
         world.integration_parameters.length_unit = 0.01;
         world.integration_parameters.num_solver_iterations = device.physics.solver_iterations;
 
-        let mut build = |base_m: [f64; 3]| -> Result<TouchArm, SimError> {
+        let mut build = |base_m: [f64; 3]| -> Result<(TouchArm, Vec<RigidBodyHandle>), SimError> {
             let options = UrdfLoaderOptions {
                 make_roots_fixed: true,
                 squeeze_empty_fixed_links: false,
@@ -116,12 +128,11 @@ impl SimRig {
                 base_m,
             };
             configure_multibody(&mut world, &arm, &device.motor.rotor_inertia_kg_m2);
-            Ok(arm)
+            Ok((arm, handles.links.iter().map(|l| l.body).collect()))
         };
-        let arms = Pair {
-            master: build(device.layout.master_base_m)?,
-            slave: build(device.layout.slave_base_m)?,
-        };
+        let (master, master_bodies) = build(device.layout.master_base_m)?;
+        let (slave, _) = build(device.layout.slave_base_m)?;
+        let arms = Pair { master, slave };
         arms.master.set_pose(&mut world, &theta_rad.master);
         arms.slave.set_pose(&mut world, &theta_rad.slave);
 
@@ -149,6 +160,8 @@ impl SimRig {
             applied_torque_nm: Pair::default(),
             tool_collider: None,
             tick: 0,
+            master_bodies,
+            absent_master: None,
         })
     }
 
@@ -174,11 +187,47 @@ impl SimRig {
             applied_torque_nm: self.applied_torque_nm,
             tool_collider: self.tool_collider,
             tick: self.tick,
+            master_bodies: self.master_bodies,
+            absent_master: self.absent_master,
         }
     }
 }
 
 impl<E: Environment> SimRig<E> {
+    /// Takes the master out of the world, as the hardware backend opens no master
+    /// device for the runs that need only the slave (autonomous trials, replays, the
+    /// Bode measurement): from now on the master reports the encoder angles it read
+    /// when it left, its torques go nowhere, a hand on it pushes nothing, and each tick
+    /// steps one arm's physics instead of two. The slave's motion is the same, bit for
+    /// bit: the arms are separate multibodies that never touch.
+    pub fn without_master(mut self) -> Self {
+        if self.absent_master.is_none() {
+            let encoder_rad = self.read_encoders(&self.arms.master, &self.encoder_phase_rad.master);
+            let true_rad = self.arms.master.angles_rad(&self.world);
+            let pose = crate::Simulated::arm_poses(&self).master;
+            // leaves first: a multibody's links are removed from its tip
+            for body in self.master_bodies.iter().rev() {
+                self.world.remove_body(*body);
+            }
+            self.absent_master = Some(AbsentMaster {
+                encoder_rad,
+                true_rad,
+                pose,
+            });
+        }
+        self
+    }
+
+    /// Whether the master is in the world (see [`SimRig::without_master`]).
+    pub fn has_master(&self) -> bool {
+        self.absent_master.is_none()
+    }
+
+    /// Where an absent master stands (see [`SimRig::without_master`]).
+    pub(crate) fn absent_master_pose(&self) -> Option<crate::ArmPose> {
+        self.absent_master.map(|a| a.pose)
+    }
+
     /// The contact environment.
     pub fn env(&self) -> &E {
         &self.env
@@ -230,7 +279,10 @@ impl<E: Environment> SimRig<E> {
     /// True joint angles \[rad\] (not quantised), for evaluation only.
     pub fn true_angles_rad(&self) -> Pair<[f64; 3]> {
         Pair {
-            master: self.arms.master.angles_rad(&self.world),
+            master: match self.absent_master {
+                Some(a) => a.true_rad,
+                None => self.arms.master.angles_rad(&self.world),
+            },
             slave: self.arms.slave.angles_rad(&self.world),
         }
     }
@@ -238,7 +290,10 @@ impl<E: Environment> SimRig<E> {
     /// True joint velocities [rad/s], for evaluation only.
     pub fn true_velocities_rad_s(&self) -> Pair<[f64; 3]> {
         Pair {
-            master: self.arms.master.velocities_rad_s(&self.world),
+            master: match self.absent_master {
+                Some(_) => [0.0; 3],
+                None => self.arms.master.velocities_rad_s(&self.world),
+            },
             slave: self.arms.slave.velocities_rad_s(&self.world),
         }
     }
@@ -249,7 +304,7 @@ impl<E: Environment> SimRig<E> {
     }
 
     /// Sets the force \[N\] a hand applies at the master's tool point (world frame), held
-    /// until changed.
+    /// until changed (none reaches an absent master).
     pub fn set_hand_force_n(&mut self, force_n: [f64; 3]) {
         self.hand_force_n = force_n;
     }
@@ -343,7 +398,10 @@ impl<E: Environment> Rig for SimRig<E> {
 
     fn read_angles(&mut self) -> Result<Pair<[f64; 3]>, Self::Error> {
         Ok(Pair {
-            master: self.read_encoders(&self.arms.master, &self.encoder_phase_rad.master),
+            master: match self.absent_master {
+                Some(a) => a.encoder_rad,
+                None => self.read_encoders(&self.arms.master, &self.encoder_phase_rad.master),
+            },
             slave: self.read_encoders(&self.arms.slave, &self.encoder_phase_rad.slave),
         })
     }
@@ -359,27 +417,25 @@ impl<E: Environment> Rig for SimRig<E> {
             master: delayed(&mut self.delay_line.master, torque_nm.master),
             slave: delayed(&mut self.delay_line.slave, torque_nm.slave),
         };
+        if self.absent_master.is_some() {
+            // torques sent to an absent arm go nowhere
+            self.applied_torque_nm.master = [0.0; NUM_JOINTS];
+        }
         // one read of each multibody per tick: friction and the tool state use it
-        let (master_state, slave_state) = (
-            self.arms.master.joint_state(&self.world),
-            self.arms.slave.joint_state(&self.world),
-        );
-        let velocity = Pair {
-            master: master_state.1,
-            slave: slave_state.1,
-        };
-        for (arm, motor, omega) in [
+        let slave_state = self.arms.slave.joint_state(&self.world);
+        let master = self.absent_master.is_none().then(|| {
             (
                 &self.arms.master,
                 self.applied_torque_nm.master,
-                velocity.master,
-            ),
-            (
-                &self.arms.slave,
-                self.applied_torque_nm.slave,
-                velocity.slave,
-            ),
-        ] {
+                self.arms.master.joint_state(&self.world).1,
+            )
+        });
+        let slave = Some((
+            &self.arms.slave,
+            self.applied_torque_nm.slave,
+            slave_state.1,
+        ));
+        for (arm, motor, omega) in [master, slave].into_iter().flatten() {
             let friction = self.friction_nm(&omega);
             arm.reset_torques(&mut self.world);
             arm.add_joint_torques(
@@ -401,7 +457,7 @@ impl<E: Environment> Rig for SimRig<E> {
                 rb.add_force_at_point(Vector::new(f[0], f[1], f[2]), point, true);
             }
         }
-        if self.hand_force_n != [0.0; 3] {
+        if self.hand_force_n != [0.0; 3] && self.absent_master.is_none() {
             let tool = self.arms.master.tool_position_world_m(&self.world);
             let force = Vector::new(
                 self.hand_force_n[0] as Real,

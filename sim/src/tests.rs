@@ -233,3 +233,61 @@ fn tool_state_matches_the_rapier_bodies() {
         "final speed {speed} vs mean {mean}"
     );
 }
+
+#[test]
+fn without_the_master_the_slave_moves_bit_for_bit_the_same_and_the_master_stands_still() {
+    let pose = [0.05, 0.25, 0.8];
+    let build = || {
+        SimRig::shipped(
+            Pair {
+                master: [0.1, 0.3, 0.7],
+                slave: pose,
+            },
+            7,
+        )
+        .expect("rig")
+    };
+    let (mut both, mut alone) = (build(), build().without_master());
+    assert!(both.has_master() && !alone.has_master());
+    let master_at_start = both.read_angles().expect("read").master;
+    assert_eq!(alone.read_angles().expect("read").master, master_at_start);
+    for k in 0..400 {
+        // a torque pattern on both arms that swings the slave and would move the master
+        let s = (k as f64 * 0.03).sin();
+        let torque = Pair {
+            master: [0.1 * s, 0.2, -0.1],
+            slave: [0.12 * s, 0.1 * s, 0.05],
+        };
+        both.set_hand_force_n([0.5, 0.0, 0.0]);
+        alone.set_hand_force_n([0.5, 0.0, 0.0]);
+        both.apply_torques(&torque).expect("step");
+        alone.apply_torques(&torque).expect("step");
+        let (b, a) = (
+            both.read_angles().expect("read"),
+            alone.read_angles().expect("read"),
+        );
+        assert_eq!(a.slave, b.slave, "tick {k}: the slave moved differently");
+        assert_eq!(
+            alone.true_velocities_rad_s().slave,
+            both.true_velocities_rad_s().slave
+        );
+        assert_eq!(
+            a.master, master_at_start,
+            "tick {k}: the absent master moved"
+        );
+    }
+    assert_ne!(
+        both.read_angles().expect("read").master,
+        master_at_start,
+        "the torques do move a present master"
+    );
+    assert_eq!(alone.applied_torque_nm().master, [0.0; 3]);
+    assert_eq!(alone.true_velocities_rad_s().master, [0.0; 3]);
+    use crate::Simulated;
+    let pose_left = alone.arm_poses().master;
+    assert_eq!(alone.arm_poses().master, pose_left);
+    assert!(
+        pose_left.links.iter().all(|(p, _)| p != &[0.0; 3]),
+        "the master is drawn where it stood"
+    );
+}

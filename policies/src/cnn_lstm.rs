@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 use crate::features::{FusedFeatures, FusedHeadMse};
+use crate::gemv::Gemv;
 use crate::lstm::{lstm_layer, LstmState};
 use crate::training_data::{INPUTS, TARGETS};
 
@@ -441,19 +442,21 @@ impl CnnLstm {
         let vec = |name: &str| -> candle_core::Result<Vec<f32>> {
             self.p(name)?.flatten_all()?.to_vec1::<f32>()
         };
+        let hd = self.cfg.hidden;
+        let c = self.cfg.conv_channels;
+        let features = c * self.cfg.conv_len() + INPUTS - SLAVE_VALUES;
         let mut layers = Vec::new();
         for l in 0..self.cfg.layers {
             let b_ih = vec(&format!("lstm.{l}.bias_ih"))?;
             let b_hh = vec(&format!("lstm.{l}.bias_hh"))?;
+            let n_in = if l == 0 { self.cfg.lstm_inputs() } else { hd };
             layers.push(StepLayer {
-                w_ih: vec(&format!("lstm.{l}.weight_ih"))?,
+                w_ih: Gemv::new(&vec(&format!("lstm.{l}.weight_ih"))?, 4 * hd, n_in),
                 bias: b_ih.iter().zip(&b_hh).map(|(a, b)| a + b).collect(),
-                w_hh: vec(&format!("lstm.{l}.weight_hh"))?,
-                state: LstmState::new(self.cfg.hidden),
+                w_hh: Gemv::new(&vec(&format!("lstm.{l}.weight_hh"))?, 4 * hd, hd),
+                state: LstmState::new(hd),
             });
         }
-        let c = self.cfg.conv_channels;
-        let features = c * self.cfg.conv_len() + INPUTS - SLAVE_VALUES;
         Ok(Stepper {
             cfg: self.cfg,
             conv_w: vec("conv.weight")?,
@@ -463,7 +466,7 @@ impl CnnLstm {
             bn_weight: vec("bn.weight")?,
             bn_bias: vec("bn.bias")?,
             layers,
-            head_w: vec("head.weight")?,
+            head_w: Gemv::new(&vec("head.weight")?, TARGETS, hd),
             head_b: vec("head.bias")?,
             features: vec![0.0; features],
             xproj: vec![0.0; 4 * self.cfg.hidden],
@@ -495,7 +498,7 @@ impl CnnLstm {
                 .input_projection(l, &h)?
                 .flatten_all()?
                 .to_vec1::<f32>()?;
-            let hl = layer.state.step(&xproj, &layer.w_hh);
+            let hl = layer.state.step_gemv(&xproj, &mut layer.w_hh);
             h = Tensor::from_slice(hl, (1, self.cfg.hidden), &Device::Cpu)?;
         }
         let y = self.head(&h)?.flatten_all()?.to_vec1::<f32>()?;
@@ -531,12 +534,12 @@ pub enum LstmImpl {
 /// One LSTM layer of a [`Stepper`]: its weights and its recurrent state.
 #[derive(Debug, Clone)]
 struct StepLayer {
-    /// `W_ih`, `[4H, in]` row-major.
-    w_ih: Vec<f32>,
+    /// `W_ih`, `[4H, in]`.
+    w_ih: Gemv,
     /// `b_ih + b_hh`.
     bias: Vec<f32>,
-    /// `W_hh`, `[4H, H]` row-major.
-    w_hh: Vec<f32>,
+    /// `W_hh`, `[4H, H]`.
+    w_hh: Gemv,
     state: LstmState,
 }
 
@@ -556,7 +559,7 @@ pub struct Stepper {
     bn_weight: Vec<f32>,
     bn_bias: Vec<f32>,
     layers: Vec<StepLayer>,
-    head_w: Vec<f32>,
+    head_w: Gemv,
     head_b: Vec<f32>,
     /// Scratch: the feature block's output and the frequency command.
     features: Vec<f32>,
@@ -596,34 +599,13 @@ impl Stepper {
         self.features[nf..].copy_from_slice(&x[SLAVE_VALUES..]);
         let mut input: &[f32] = &self.features;
         for layer in &mut self.layers {
-            let n_in = input.len();
             self.xproj.copy_from_slice(&layer.bias);
-            crate::lstm::gemm(
-                1,
-                self.xproj.len(),
-                n_in,
-                input,
-                false,
-                &layer.w_ih,
-                true,
-                1.0,
-                &mut self.xproj,
-            );
-            input = layer.state.step(&self.xproj, &layer.w_hh);
+            layer.w_ih.acc(input, &mut self.xproj);
+            input = layer.state.step_gemv(&self.xproj, &mut layer.w_hh);
         }
         let mut out = [0.0f32; TARGETS];
         out.copy_from_slice(&self.head_b);
-        crate::lstm::gemm(
-            1,
-            TARGETS,
-            input.len(),
-            input,
-            false,
-            &self.head_w,
-            true,
-            1.0,
-            &mut out,
-        );
+        self.head_w.acc(input, &mut out);
         out
     }
 }

@@ -14,6 +14,7 @@ pub mod cnn_lstm;
 pub mod dataset;
 mod error;
 mod features;
+mod gemv;
 mod kernel;
 pub mod lstm;
 pub mod model;

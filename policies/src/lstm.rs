@@ -549,6 +549,14 @@ impl LstmState {
         &self.h
     }
 
+    /// [`LstmState::step`] with `W_hh` kept by a [`crate::gemv::Gemv`] (the same sums).
+    pub(crate) fn step_gemv(&mut self, xproj: &[f32], w_hh: &mut crate::gemv::Gemv) -> &[f32] {
+        self.z.copy_from_slice(xproj);
+        w_hh.acc(&self.h, &mut self.z);
+        cell::forward(&mut self.z, &mut self.c, &mut self.h);
+        &self.h
+    }
+
     /// The hidden state.
     pub fn hidden(&self) -> &[f32] {
         &self.h

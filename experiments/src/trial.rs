@@ -22,6 +22,18 @@ pub struct TrialLog {
     pub env_force_n: Option<Vec<[f64; 3]>>,
 }
 
+impl TrialLog {
+    /// An empty log with room for `ticks` ticks (a trial's log is never reallocated).
+    pub fn with_capacity(ticks: usize) -> Self {
+        Self {
+            time_s: Vec::with_capacity(ticks),
+            slave: Vec::with_capacity(ticks),
+            command: Vec::with_capacity(ticks),
+            env_force_n: None,
+        }
+    }
+}
+
 /// Summary of the slave's motion over a trial.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct MotionSummary {
@@ -124,7 +136,7 @@ pub fn run<R: Rig>(
     let ticks = (duration_s / control::CONTROL_PERIOD_S).round() as usize;
     let per_policy = (POLICY_PERIOD_S / control::CONTROL_PERIOD_S).round() as usize;
     policy.reset();
-    let mut log = TrialLog::default();
+    let mut log = TrialLog::with_capacity(ticks);
     let mut command = JointState::default();
     let mut pending: Option<(usize, JointState)> = None;
     let latency = (POLICY_LATENCY_S / control::CONTROL_PERIOD_S).round() as usize;
@@ -195,7 +207,7 @@ pub fn run_on_policy_thread<R: Rig>(
     let per_policy = (POLICY_PERIOD_S / control::CONTROL_PERIOD_S).round() as usize;
     let latency = (POLICY_LATENCY_S / control::CONTROL_PERIOD_S).round() as usize;
     policy.reset();
-    let mut log = TrialLog::default();
+    let mut log = TrialLog::with_capacity(ticks);
     let mut timing = PolicyTiming::default();
     let angles = lp.rig.read_angles()?;
     let first = policy.step(&Observation {

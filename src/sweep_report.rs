@@ -61,6 +61,12 @@ pub fn write(
         grid.duration_s,
         wall_s.map(|w| format!("; wall time {w:.0} s")).unwrap_or_default()
     );
+    if !grid.perturb.is_none() {
+        md += &format!(
+            "**Perturbed world**: {} (factors on the shipped physics, `sweep.json` keeps them; the networks and the baselines' demonstration are the unperturbed world's).\n\n",
+            grid.perturb
+        );
+    }
     if grid
         .methods
         .iter()

@@ -9,7 +9,7 @@ use std::sync::mpsc;
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
-use sim::{limits, DeviceParams, Scenario};
+use sim::{limits, DeviceParams, Perturbation, Scenario};
 
 use crate::observe::{Progress, Unobserved};
 use crate::task::{self, DriverCache, PolicyChoice, ScriptParams, TaskReport};
@@ -37,6 +37,10 @@ pub struct SweepGrid {
     /// Extra commands above the demonstrations, at one height (the frequency study).
     #[serde(default)]
     pub extrapolation: Option<Extrapolation>,
+    /// Factors on the world's physics for a robustness study (`[perturb]`, e.g.
+    /// `eraser-friction = 1.2`); none by default.
+    #[serde(default, skip_serializing_if = "Perturbation::is_none")]
+    pub perturb: Perturbation,
 }
 
 /// Frequency commands beyond the demonstrations, at one height.
@@ -91,6 +95,9 @@ impl SweepGrid {
         if self.task == "erase" && self.heights_cm.is_empty() {
             bail!("heights_cm is empty: an erase sweep needs at least one paper height");
         }
+        self.perturb
+            .validate()
+            .map_err(|e| anyhow::anyhow!("perturb: {e}"))?;
         if self.trials == 0 || self.trials > 1000 {
             bail!("trials = {}: expected 1–1000", self.trials);
         }
@@ -409,10 +416,23 @@ fn scenario_for(grid: &SweepGrid, base: &Scenario, spec: &TrialSpec) -> Scenario
     s
 }
 
-/// The base scenario of a grid's task.
+/// The base scenario of a grid's task, with the grid's perturbation.
 pub fn base_scenario(grid: &SweepGrid) -> anyhow::Result<Scenario> {
     let path = task::scenarios_dir().join(format!("{}.toml", grid.task));
-    Ok(Scenario::load(&path)?)
+    let mut s = Scenario::load(&path)?;
+    grid.perturb.apply_to_scenario(&mut s);
+    s.validate()
+        .with_context(|| format!("the scenario perturbed by {}", grid.perturb))?;
+    Ok(s)
+}
+
+/// The device the grid's trials run on: `device` with the grid's perturbation.
+pub fn perturbed_device(grid: &SweepGrid, device: &DeviceParams) -> anyhow::Result<DeviceParams> {
+    let mut d = device.clone();
+    grid.perturb.apply_to_device(&mut d);
+    d.validate()
+        .with_context(|| format!("the device perturbed by {}", grid.perturb))?;
+    Ok(d)
 }
 
 /// Runs one trial; returns its report.
@@ -467,6 +487,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> anyhow::Result<Vec<TrialRow>> {
     let base = base_scenario(grid)?;
+    let device = &perturbed_device(grid, device)?;
     for m in &grid.methods {
         // a missing or mismatched model fails now, not in the middle of the sweep
         if let PolicyChoice::Nn(dir) = m.parse::<PolicyChoice>()? {

@@ -124,6 +124,7 @@ fn a_small_sweep_writes_the_rows_it_returns_and_shards_partition_it() {
         seed: 3,
         duration_s: 3.0,
         extrapolation: None,
+        perturb: Default::default(),
     };
     grid.validate().expect("valid grid");
     let dir = std::env::temp_dir().join(format!("simbench-lib-sweep-{}", std::process::id()));
@@ -162,6 +163,7 @@ fn a_slicing_grid_runs_each_row_at_its_own_height() {
         seed: 0,
         duration_s: 2.5,
         extrapolation: None,
+        perturb: Default::default(),
     };
     grid.validate().expect("valid grid");
     let base = sweep::base_scenario(&grid).expect("slice scenario");

@@ -22,6 +22,7 @@ mod eraser;
 mod error;
 pub mod limits;
 mod operator;
+pub mod perturb;
 mod rig;
 mod scenario;
 mod slicer;
@@ -38,6 +39,7 @@ pub use eraser::{
 };
 pub use error::{EnvironmentError, SimError, UrdfError};
 pub use operator::{Operator, OperatorParams, PerceivedProgress};
+pub use perturb::Perturbation;
 pub use rig::{SimRig, Wall};
 pub use scenario::{CollectPlan, Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};
 pub use slicer::{SliceMetrics, SliceParams, SliceSuccessParams, Slicer};

@@ -21,6 +21,11 @@ pub(super) struct SweepArgs {
     /// Methods, comma-separated (nn, motion-copy, slave-replay, scripted, or a model directory); override the grid.
     #[arg(long, value_delimiter = ',')]
     pub(super) methods: Option<Vec<String>>,
+    /// Perturb the simulated world: factors NAME=F, comma-separated, on eraser-friction,
+    /// eraser-stiffness, rotor-inertia, joint-friction (e.g. `eraser-friction=1.2,rotor-inertia=1.5`);
+    /// overrides the grid's `[perturb]`. Kept in sweep.json and named in the report.
+    #[arg(long, value_name = "SPEC")]
+    pub(super) perturb: Option<sim::Perturbation>,
     /// Run only shard K of N (trials with index % N = K − 1); merge the shards with `simbench merge`.
     #[arg(long)]
     pub(super) shard: Option<String>,
@@ -95,8 +100,17 @@ pub(super) fn run_sweep(a: SweepArgs) -> anyhow::Result<()> {
     if let Some(m) = &a.methods {
         grid.methods = m.clone();
     }
+    if let Some(p) = a.perturb {
+        grid.perturb = p;
+    }
     grid.validate()?;
     if a.backend.is_touch()? {
+        if !grid.perturb.is_none() {
+            bail!(
+                "perturb = {}: a perturbation changes the simulated world; on --backend touch change the real one",
+                grid.perturb
+            );
+        }
         return super::sweep_touch::run_sweep_touch(&a, &grid);
     }
     if a.record_trials {

@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# Robustness of a model against changes of the world it never saw: the evaluation
+# sweep (the model against motion copying) once unperturbed and once per perturbation
+# (`simbench sweep --perturb`), then one table of every run's rates and whether the
+# model stays at least as successful as motion copying at every height.
+#
+#   on one machine:      scripts/robustness.sh
+#   as a SLURM array:    sbatch --array=0-6 scripts/robustness.sh   (one perturbation per
+#                        task, SLURM_ARRAY_TASK_ID picks it), then: scripts/robustness.sh report
+#
+# Settings (environment): PERTURBATIONS (space-separated specs, "none" for the shipped
+# world; default: the eraser's friction and stiffness ±20 %, the rotor inertia and the
+# joint friction +50 %, and all four at their worst), MODEL (default: the shipped model,
+# `nn`), OUT (default out/robustness), SIMBENCH (the binary; default
+# target/release/simbench), GRID (default: the shipped evaluation grid), TRIALS (default:
+# the grid's), JOBS (threads; default: what the machine has). One run takes about 35 s
+# on 2 cores with the shipped grid.
+#SBATCH --job-name=simbench-robustness
+#SBATCH --cpus-per-task=2
+#SBATCH --time=00:10:00
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${SIMBENCH:-$root/target/release/simbench}
+out=${OUT:-$root/out/robustness}
+model=${MODEL:-nn}
+read -r -a perturbations <<< "${PERTURBATIONS:-none eraser-friction=0.8 eraser-friction=1.2 eraser-stiffness=0.8 eraser-stiffness=1.2 rotor-inertia=1.5 joint-friction=1.5 eraser-friction=1.2,eraser-stiffness=0.8,rotor-inertia=1.5,joint-friction=1.5}"
+jobs=${JOBS:-$(nproc)}
+mkdir -p "$out"
+
+one() {
+    local k=$1 p=${perturbations[$1]} d="$out/run-$1"
+    local args=()
+    [ "$p" != "none" ] && args=(--perturb "$p")
+    "$bin" sweep --methods "$model,motion-copy" --out "$d" --jobs "$jobs" --force \
+        ${GRID:+--grid "$GRID"} ${TRIALS:+--trials "$TRIALS"} "${args[@]}" > /dev/null
+    echo "$p" > "$d/perturbation.txt"
+    echo "$p: $d/summary.json"
+}
+
+report() {
+    python3 - "$out" "${#perturbations[@]}" <<'PY'
+import json, os, sys
+out, n = sys.argv[1], int(sys.argv[2])
+rows = []
+for k in range(n):
+    d = os.path.join(out, f"run-{k}")
+    path = os.path.join(d, "summary.json")
+    if not os.path.isfile(path):
+        print(f"run {k}: no {path} (not run, or not finished)")
+        continue
+    p = open(os.path.join(d, "perturbation.txt")).read().strip()
+    summary = json.load(open(path))
+    nn = next(m for m in summary["methods"] if m != "motion-copy")
+    mc = summary["methods"]["motion-copy"]
+    heights = list(summary["methods"][nn]["by_height"])
+    rate = lambda r: 100.0 * r["rate"]
+    by_h = [rate(summary["methods"][nn]["by_height"][h]) for h in heights]
+    at_least = all(rate(summary["methods"][nn]["by_height"][h]) >= rate(mc["by_height"][h]) for h in heights)
+    rows.append((p, rate(summary["methods"][nn]["overall"]), by_h, at_least, rate(mc["overall"]), heights))
+if not rows:
+    sys.exit("no run has finished")
+heights = rows[0][5]
+print("| perturbation | NN overall | " + " | ".join(f"{h} cm" for h in heights) + " | NN ≥ motion copying at every height | motion copying |")
+print("|---|---|" + "---|" * len(heights) + "---|---|")
+for p, o, by_h, ok, mc, _ in rows:
+    print(f"| {p} | {o:.1f} % | " + " | ".join(f"{x:.0f} %" for x in by_h) + f" | {'yes' if ok else 'no'} | {mc:.1f} % |")
+overall = [r[1] for r in rows]
+print(f"\n{len(rows)} runs: NN overall worst {min(overall):.1f} %; "
+      f"NN ≥ motion copying at every height in {sum(r[3] for r in rows)} of {len(rows)}")
+PY
+}
+
+case "${1:-}" in
+    report) report; exit 0 ;;
+    "") ;;
+    *) echo "usage: scripts/robustness.sh [report]" >&2; exit 2 ;;
+esac
+if [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
+    k=$SLURM_ARRAY_TASK_ID
+    if [ "$k" -ge "${#perturbations[@]}" ]; then
+        echo "SLURM_ARRAY_TASK_ID=$k: expected 0–$((${#perturbations[@]} - 1)), one per perturbation in PERTURBATIONS" >&2
+        exit 2
+    fi
+    one "$k"
+else
+    for k in "${!perturbations[@]}"; do one "$k"; done
+    report
+fi

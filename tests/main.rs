@@ -8,6 +8,7 @@ mod interrupt;
 mod policy;
 mod record;
 mod relocate;
+mod robustness;
 mod study;
 mod sweep;
 mod tasks;

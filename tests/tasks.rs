@@ -227,3 +227,33 @@ fn a_trace_holds_every_millisecond_of_the_trial_and_a_bad_path_fails_first() {
         "does not exist",
     );
 }
+
+#[test]
+fn a_perturbed_trial_says_so_and_runs_in_another_world() {
+    let base = ["erase", "--duration-s", "3", "--freq", "1.22"];
+    let plain = run(&base);
+    assert!(plain.get("perturb").is_none(), "{plain}");
+    let mut args = base.to_vec();
+    args.extend(["--perturb", "eraser-friction=1.5,joint-friction=2"]);
+    let perturbed = run(&args);
+    assert_eq!(perturbed["perturb"]["eraser-friction"].as_f64(), Some(1.5));
+    assert_eq!(perturbed["perturb"]["joint-friction"].as_f64(), Some(2.0));
+    assert_ne!(
+        perturbed["theta1_amplitude_rad"], plain["theta1_amplitude_rad"],
+        "more friction, the same stroke"
+    );
+    let mut text = args.clone();
+    text.extend(["--policy", "scripted"]);
+    let o = simbench(&text);
+    let head = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        head.lines()
+            .next()
+            .is_some_and(|l| l.ends_with("| perturbed: eraser-friction=1.5,joint-friction=2")),
+        "{head}"
+    );
+    assert_clean_error(
+        &simbench(&["erase", "--perturb", "rotor-inertia=10"]),
+        "rotor-inertia=10: expected a factor in 0.25–4",
+    );
+}

@@ -36,6 +36,10 @@ pub(super) struct TaskArgs {
     /// Seed of the simulation.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Perturb the simulated world: factors NAME=F, comma-separated, on eraser-friction,
+    /// eraser-stiffness, rotor-inertia, joint-friction (as `simbench sweep --perturb`).
+    #[arg(long, value_name = "SPEC")]
+    perturb: Option<sim::Perturbation>,
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -106,6 +110,9 @@ pub(super) fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()>
         limits::DURATION_S.check("--duration-s", d)?;
         scenario.set_duration_s(d);
     }
+    if let Some(p) = &args.perturb {
+        p.apply_to_scenario(&mut scenario);
+    }
     scenario.validate()?;
     let policy: experiments::task::PolicyChoice = args.policy.parse().context("--policy")?;
     if !(args.script_amplitude_rad > 0.0 && args.script_amplitude_rad <= 0.6) {
@@ -118,12 +125,19 @@ pub(super) fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()>
         bail!("--script-press-n {}: expected 0–3.3 N", args.script_press_n);
     }
     if args.backend.is_touch()? {
+        if let Some(p) = args.perturb {
+            bail!("--perturb {p}: a perturbation changes the simulated world; on --backend touch change the real one");
+        }
         return run_task_touch(task, args, &scenario, &policy);
     }
     if args.judge != Judge::Ask || args.out.is_some() || args.force {
         bail!("--judge, --out and --force apply to --backend touch only (a simulated trial measures its own success and writes no report)");
     }
-    let device = args.device.load()?;
+    let mut device = args.device.load()?;
+    if let Some(p) = &args.perturb {
+        p.apply_to_device(&mut device);
+        device.validate()?;
+    }
     let script = experiments::task::ScriptParams {
         amplitude_rad: args.script_amplitude_rad,
         press_force_n: args.script_press_n,
@@ -170,10 +184,31 @@ pub(super) fn run_task(task: &'static str, args: TaskArgs) -> anyhow::Result<()>
     if let Some(p) = &args.trace {
         log.write_csv(p, 1)?;
     }
+    let perturbed = args.perturb.filter(|p| !p.is_none());
     if args.json {
-        emit(&format!("{}\n", serde_json::to_string_pretty(&report)?))
+        /// The report, and the perturbation of the world it ran in, if any.
+        #[derive(serde::Serialize)]
+        struct Json<'a, T: serde::Serialize> {
+            #[serde(flatten)]
+            report: &'a T,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            perturb: Option<sim::Perturbation>,
+        }
+        let json = Json {
+            report: &report,
+            perturb: perturbed,
+        };
+        emit(&format!("{}\n", serde_json::to_string_pretty(&json)?))
     } else {
-        emit(&report.to_string())
+        let text = report.to_string();
+        match perturbed {
+            // the perturbation on the header line
+            Some(p) => match text.split_once('\n') {
+                Some((head, rest)) => emit(&format!("{head} | perturbed: {p}\n{rest}")),
+                None => emit(&format!("{text} | perturbed: {p}\n")),
+            },
+            None => emit(&text),
+        }
     }
 }
 

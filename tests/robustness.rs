@@ -1,0 +1,80 @@
+//! `scripts/robustness.sh`: the evaluation sweep once per perturbation of the world
+//! (`simbench sweep --perturb`), as array tasks and on one machine, and its report.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use crate::util::temp_dir;
+
+fn robustness(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut cmd = Command::new(root.join("scripts/robustness.sh"));
+    cmd.args(args)
+        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
+        .env(
+            "PERTURBATIONS",
+            "none eraser-friction=1.2,rotor-inertia=1.5",
+        )
+        .env("OUT", out)
+        .env("GRID", grid)
+        .env("JOBS", "1")
+        .env_remove("SLURM_ARRAY_TASK_ID");
+    if let Some(k) = task {
+        cmd.env("SLURM_ARRAY_TASK_ID", k);
+    }
+    cmd.output().expect("scripts/robustness.sh runs")
+}
+
+#[test]
+fn each_perturbation_is_a_sweep_of_its_own_world_and_the_report_lists_them() {
+    let dir = temp_dir("robustness");
+    let grid = dir.join("g.toml");
+    std::fs::write(
+        &grid,
+        "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6, 6.9]\ntrials = 1\nseed = 7\nduration_s = 4.0\n",
+    )
+    .expect("grid");
+    let out = dir.join("out");
+    for k in ["0", "1"] {
+        let o = robustness(&out, &grid, Some(k), &[]);
+        assert!(
+            o.status.success(),
+            "task {k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let json = |k: &str| -> serde_json::Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("run-{k}/sweep.json"))).expect("sweep.json"),
+        )
+        .expect("json")
+    };
+    // the unperturbed run's grid says nothing of a perturbation; the other keeps its factors
+    assert!(json("0")["grid"].get("perturb").is_none(), "{}", json("0"));
+    let p = &json("1")["grid"]["perturb"];
+    assert_eq!(p["eraser-friction"].as_f64(), Some(1.2), "{p}");
+    assert_eq!(p["rotor-inertia"].as_f64(), Some(1.5), "{p}");
+    assert_eq!(p["joint-friction"].as_f64(), Some(1.0), "{p}");
+    let report = std::fs::read_to_string(out.join("run-1/report.md")).expect("report");
+    assert!(
+        report.contains("**Perturbed world**: eraser-friction=1.2,rotor-inertia=1.5"),
+        "{report}"
+    );
+    // the same trials, seeds and commands in another world move differently
+    let results =
+        |k: &str| std::fs::read_to_string(out.join(format!("run-{k}/results.csv"))).expect("csv");
+    let (a, b) = (results("0"), results("1"));
+    assert_eq!(a.lines().count(), b.lines().count());
+    assert_ne!(a, b, "the perturbation changed nothing");
+    let table = robustness(&out, &grid, None, &["report"]);
+    assert!(table.status.success());
+    let table = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        table.contains("| none | ") && table.contains("| eraser-friction=1.2,rotor-inertia=1.5 | "),
+        "{table}"
+    );
+    assert!(table.contains("2 runs: NN overall worst"), "{table}");
+    let beyond = robustness(&out, &grid, Some("2"), &[]);
+    assert_eq!(beyond.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&beyond.stderr).contains("SLURM_ARRAY_TASK_ID=2"));
+}

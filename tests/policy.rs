@@ -270,8 +270,8 @@ fn a_policy_step_of_the_shipped_model_reads_nothing() {
     assert!(reads < 0.01, "{reads} read system calls per policy step");
 }
 
-/// `bench --what all` reports every figure with the machine it ran on, and says why the
-/// PyTorch anchor is missing when it is.
+/// `bench --what all` reports every figure with the machine it ran on, and says why an
+/// anchor (PyTorch, MuJoCo) is missing when it is.
 #[test]
 fn bench_all_reports_every_figure_and_the_machine() {
     let v = json(&simbench(&[
@@ -311,4 +311,15 @@ fn bench_all_reports_every_figure_and_the_machine() {
         anchor["output"].is_string() || anchor["skipped"].is_string(),
         "{anchor}"
     );
+    // MuJoCo's step beside our tick of this run, or why not
+    let mj = &v["mujoco"];
+    match mj["best_us"].as_f64() {
+        Some(step) => {
+            assert!(step > 0.0, "{mj}");
+            let ratio = mj["tick_over_mujoco_step"].as_f64().expect("ratio");
+            let tick = v["sim"]["us_per_tick"].as_f64().expect("tick");
+            assert!((ratio - tick / step).abs() < 1e-9, "{mj}");
+        }
+        None => assert!(mj["skipped"].is_string(), "{mj}"),
+    }
 }

@@ -41,7 +41,8 @@ pub(super) enum BenchWhat {
     /// One 20 ms policy step on one core.
     Policy,
     /// Every figure above, the machine, the shipped ensemble's step, a whole `erase`
-    /// trial, and the PyTorch anchor (`scripts/bench_pytorch.py`) when it can run.
+    /// trial, and the anchors when they can run: MuJoCo's step of the same rig
+    /// (`scripts/bench_mujoco.py`) and PyTorch's mini-batch (`scripts/bench_pytorch.py`).
     All,
 }
 
@@ -50,15 +51,20 @@ pub(super) fn run_bench(args: BenchArgs) -> anyhow::Result<()> {
         BenchWhat::Sim => vec![bench_sim(&args)?],
         BenchWhat::Train => vec![bench_train(&args)?],
         BenchWhat::Policy => vec![bench_policy(args.model.as_deref())?],
-        BenchWhat::All => vec![
-            ("machine", machine(), machine_text()),
-            bench_sim(&args)?,
-            bench_policy(None)?,
-            bench_policy(Some(&experiments::task::default_model_dir()))?,
-            bench_trial()?,
-            bench_train(&args)?,
-            pytorch_anchor(&args),
-        ],
+        BenchWhat::All => {
+            let sim = bench_sim(&args)?;
+            let tick_us = sim.1["us_per_tick"].as_f64().unwrap_or(f64::NAN);
+            vec![
+                ("machine", machine(), machine_text()),
+                sim,
+                mujoco_anchor(tick_us),
+                bench_policy(None)?,
+                bench_policy(Some(&experiments::task::default_model_dir()))?,
+                bench_trial()?,
+                bench_train(&args)?,
+                pytorch_anchor(&args),
+            ]
+        }
     };
     if args.json {
         let v: serde_json::Map<String, serde_json::Value> = parts
@@ -161,47 +167,80 @@ fn bench_trial() -> anyhow::Result<Part> {
     ))
 }
 
+/// Runs `scripts/NAME` with `args`; its stdout, or why it could not run (the script is
+/// missing, python3 or the library it imports is not installed, it failed).
+fn python_script(name: &str, args: &[String]) -> Result<String, String> {
+    let script = sim::build_root().join("scripts").join(name);
+    if !script.is_file() {
+        return Err(format!("{} is not here", script.display()));
+    }
+    match std::process::Command::new("python3")
+        .arg(&script)
+        .args(args)
+        .output()
+    {
+        Ok(o) if o.status.success() => Ok(String::from_utf8_lossy(&o.stdout).into_owned()),
+        Ok(o) => Err(String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .last()
+            .unwrap_or("it failed")
+            .to_owned()),
+        Err(e) => Err(format!("python3: {e}")),
+    }
+}
+
 /// `scripts/bench_pytorch.py` at the same thread count, when PyTorch and the script
 /// are here; otherwise why not.
 fn pytorch_anchor(args: &BenchArgs) -> Part {
-    let script = sim::build_root().join("scripts/bench_pytorch.py");
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let skipped = |why: String| {
-        (
+    let run = python_script(
+        "bench_pytorch.py",
+        &[
+            "--threads".into(),
+            threads.to_string(),
+            "--reps".into(),
+            args.reps.to_string(),
+        ],
+    );
+    match run {
+        Ok(text) => (
+            "pytorch",
+            serde_json::json!({ "output": text }),
+            format!("PyTorch anchor (scripts/bench_pytorch.py, {threads} threads):\n{text}"),
+        ),
+        Err(why) => (
             "pytorch",
             serde_json::json!({ "skipped": why }),
             format!("PyTorch anchor: skipped ({why})\n"),
-        )
-    };
-    if !script.is_file() {
-        return skipped(format!("{} is not here", script.display()));
-    }
-    let out = std::process::Command::new("python3")
-        .arg(&script)
-        .args([
-            "--threads",
-            &threads.to_string(),
-            "--reps",
-            &args.reps.to_string(),
-        ])
-        .output();
-    match out {
-        Ok(o) if o.status.success() => {
-            let text = String::from_utf8_lossy(&o.stdout).into_owned();
-            (
-                "pytorch",
-                serde_json::json!({ "output": text }),
-                format!("PyTorch anchor (scripts/bench_pytorch.py, {threads} threads):\n{text}"),
-            )
-        }
-        Ok(o) => skipped(
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("it failed")
-                .to_owned(),
         ),
-        Err(e) => skipped(format!("python3: {e}")),
+    }
+}
+
+/// `scripts/bench_mujoco.py`, MuJoCo's bare step of the same two-arm rig, beside our
+/// bilateral tick of `tick_us` measured in this run; when MuJoCo is here.
+fn mujoco_anchor(tick_us: f64) -> Part {
+    let parsed = python_script("bench_mujoco.py", &["--json".into()]).and_then(|out| {
+        serde_json::from_str::<serde_json::Value>(out.trim())
+            .map_err(|e| format!("bench_mujoco.py printed no JSON: {e}"))
+    });
+    match parsed {
+        Ok(v) => {
+            let best = v["best_us"].as_f64().unwrap_or(f64::NAN);
+            let text = format!(
+                "MuJoCo anchor (scripts/bench_mujoco.py, mujoco {}): bare mj_step of the two-arm rig {best:.2} µs (best of 3); our bilateral tick {tick_us:.2} µs = {:.2}× MuJoCo's step time (target ≤ 0.5)\n",
+                v["mujoco"].as_str().unwrap_or("?"),
+                tick_us / best
+            );
+            let mut json = v;
+            json["simbench_tick_us"] = serde_json::json!(tick_us);
+            json["tick_over_mujoco_step"] = serde_json::json!(tick_us / best);
+            ("mujoco", json, text)
+        }
+        Err(why) => (
+            "mujoco",
+            serde_json::json!({ "skipped": why }),
+            format!("MuJoCo anchor: skipped ({why})\n"),
+        ),
     }
 }
 

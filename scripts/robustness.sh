@@ -38,36 +38,14 @@ one() {
 }
 
 report() {
-    python3 - "$out" "${#perturbations[@]}" <<'PY'
-import json, os, sys
-out, n = sys.argv[1], int(sys.argv[2])
-rows = []
-for k in range(n):
-    d = os.path.join(out, f"run-{k}")
-    path = os.path.join(d, "summary.json")
-    if not os.path.isfile(path):
-        print(f"run {k}: no {path} (not run, or not finished)")
-        continue
-    p = open(os.path.join(d, "perturbation.txt")).read().strip()
-    summary = json.load(open(path))
-    nn = next(m for m in summary["methods"] if m != "motion-copy")
-    mc = summary["methods"]["motion-copy"]
-    heights = list(summary["methods"][nn]["by_height"])
-    rate = lambda r: 100.0 * r["rate"]
-    by_h = [rate(summary["methods"][nn]["by_height"][h]) for h in heights]
-    at_least = all(rate(summary["methods"][nn]["by_height"][h]) >= rate(mc["by_height"][h]) for h in heights)
-    rows.append((p, rate(summary["methods"][nn]["overall"]), by_h, at_least, rate(mc["overall"]), heights))
-if not rows:
-    sys.exit("no run has finished")
-heights = rows[0][5]
-print("| perturbation | NN overall | " + " | ".join(f"{h} cm" for h in heights) + " | NN ≥ motion copying at every height | motion copying |")
-print("|---|---|" + "---|" * len(heights) + "---|---|")
-for p, o, by_h, ok, mc, _ in rows:
-    print(f"| {p} | {o:.1f} % | " + " | ".join(f"{x:.0f} %" for x in by_h) + f" | {'yes' if ok else 'no'} | {mc:.1f} % |")
-overall = [r[1] for r in rows]
-print(f"\n{len(rows)} runs: NN overall worst {min(overall):.1f} %; "
-      f"NN ≥ motion copying at every height in {sum(r[3] for r in rows)} of {len(rows)}")
-PY
+    local args=()
+    for k in "${!perturbations[@]}"; do
+        # the perturbation the run was made with, as it wrote it
+        local label
+        label=$(cat "$out/run-$k/perturbation.txt" 2>/dev/null || echo "${perturbations[$k]}")
+        args+=("$label" "$out/run-$k/summary.json")
+    done
+    python3 "$root/scripts/sweep_table.py" --label perturbation --noun runs "${args[@]}"
 }
 
 case "${1:-}" in

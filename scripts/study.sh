@@ -55,34 +55,9 @@ one_seed() {
 }
 
 report() {
-    python3 - "$out" "${seeds[@]}" <<'PY'
-import json, os, sys
-out, seeds = sys.argv[1], sys.argv[2:]
-rows = []
-for s in seeds:
-    path = os.path.join(out, f"seed-{s}", "sweep", "summary.json")
-    if not os.path.isfile(path):
-        print(f"seed {s}: no {path} (not run, or not finished)")
-        continue
-    summary = json.load(open(path))
-    nn = next(m for m in summary["methods"] if m != "motion-copy")
-    mc = summary["methods"]["motion-copy"]
-    heights = list(summary["methods"][nn]["by_height"])
-    rate = lambda r: 100.0 * r["rate"]
-    by_h = [rate(summary["methods"][nn]["by_height"][h]) for h in heights]
-    at_least = all(rate(summary["methods"][nn]["by_height"][h]) >= rate(mc["by_height"][h]) for h in heights)
-    rows.append((s, rate(summary["methods"][nn]["overall"]), by_h, at_least, rate(mc["overall"]), heights))
-if not rows:
-    sys.exit("no seed has finished")
-heights = rows[0][5]
-print("| seed | NN overall | " + " | ".join(f"{h} cm" for h in heights) + " | NN ≥ motion copying at every height | motion copying |")
-print("|---|---|" + "---|" * len(heights) + "---|---|")
-for s, o, by_h, ok, mc, _ in rows:
-    print(f"| {s} | {o:.1f} % | " + " | ".join(f"{x:.0f} %" for x in by_h) + f" | {'yes' if ok else 'no'} | {mc:.1f} % |")
-overall = [r[1] for r in rows]
-print(f"\n{len(rows)} seeds: NN overall mean {sum(overall) / len(overall):.1f} %, worst {min(overall):.1f} %; "
-      f"NN ≥ motion copying at every height in {sum(r[3] for r in rows)} of {len(rows)}")
-PY
+    local args=()
+    for s in "${seeds[@]}"; do args+=("$s" "$out/seed-$s/sweep/summary.json"); done
+    python3 "$root/scripts/sweep_table.py" --label seed --noun seeds "${args[@]}"
 }
 
 case "${1:-}" in

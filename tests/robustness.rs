@@ -2,27 +2,26 @@
 //! (`simbench sweep --perturb`), as array tasks and on one machine, and its report.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-use crate::util::temp_dir;
+use crate::util::{script, temp_dir};
 
 fn robustness(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut cmd = Command::new(root.join("scripts/robustness.sh"));
-    cmd.args(args)
-        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
-        .env(
-            "PERTURBATIONS",
-            "none eraser-friction=1.2,rotor-inertia=1.5",
-        )
-        .env("OUT", out)
-        .env("GRID", grid)
-        .env("JOBS", "1")
-        .env_remove("SLURM_ARRAY_TASK_ID");
-    if let Some(k) = task {
-        cmd.env("SLURM_ARRAY_TASK_ID", k);
-    }
-    cmd.output().expect("scripts/robustness.sh runs")
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    script(
+        "robustness.sh",
+        &[
+            (
+                "PERTURBATIONS",
+                os("none eraser-friction=1.2,rotor-inertia=1.5"),
+            ),
+            ("OUT", out.as_os_str()),
+            ("GRID", grid.as_os_str()),
+            ("JOBS", os("1")),
+        ],
+        task,
+        args,
+    )
 }
 
 #[test]
@@ -73,7 +72,7 @@ fn each_perturbation_is_a_sweep_of_its_own_world_and_the_report_lists_them() {
         table.contains("| none | ") && table.contains("| eraser-friction=1.2,rotor-inertia=1.5 | "),
         "{table}"
     );
-    assert!(table.contains("2 runs: NN overall worst"), "{table}");
+    assert!(table.contains("2 runs: NN overall mean"), "{table}");
     let beyond = robustness(&out, &grid, Some("2"), &[]);
     assert_eq!(beyond.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&beyond.stderr).contains("SLURM_ARRAY_TASK_ID=2"));

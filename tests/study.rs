@@ -2,28 +2,27 @@
 //! task per seed with `SLURM_ARRAY_TASK_ID` set, then the report.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-use crate::util::temp_dir;
+use crate::util::{script, temp_dir};
 
 fn study(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut cmd = Command::new(root.join("scripts/study.sh"));
-    cmd.args(args)
-        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
-        .env("SEEDS", "3 4")
-        .env("OUT", out)
-        .env("EPOCHS", "2")
-        .env("CHECKPOINT_EVERY", "1")
-        .env("ENSEMBLE", "2")
-        .env("SELECT_GRID", grid)
-        .env("SWEEP_GRID", grid)
-        .env("JOBS", "1")
-        .env_remove("SLURM_ARRAY_TASK_ID");
-    if let Some(k) = task {
-        cmd.env("SLURM_ARRAY_TASK_ID", k);
-    }
-    cmd.output().expect("scripts/study.sh runs")
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    script(
+        "study.sh",
+        &[
+            ("SEEDS", os("3 4")),
+            ("OUT", out.as_os_str()),
+            ("EPOCHS", os("2")),
+            ("CHECKPOINT_EVERY", os("1")),
+            ("ENSEMBLE", os("2")),
+            ("SELECT_GRID", grid.as_os_str()),
+            ("SWEEP_GRID", grid.as_os_str()),
+            ("JOBS", os("1")),
+        ],
+        task,
+        args,
+    )
 }
 
 #[test]

@@ -56,3 +56,30 @@ pub fn assert_clean_error(out: &Output, needle: &str) {
         "`{needle}` not named in: {stderr}"
     );
 }
+
+/// Runs `scripts/NAME` with `args`, the built `simbench` as `SIMBENCH`, the
+/// environment `env`, and, for `Some(k)`, as SLURM array task `k`.
+#[allow(
+    dead_code,
+    reason = "the integration binary's; the touch test binary has no use"
+)]
+pub fn script(
+    name: &str,
+    env: &[(&str, &std::ffi::OsStr)],
+    task: Option<&str>,
+    args: &[&str],
+) -> Output {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut cmd = Command::new(root.join("scripts").join(name));
+    cmd.args(args)
+        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
+        .env_remove("SLURM_ARRAY_TASK_ID");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    if let Some(k) = task {
+        cmd.env("SLURM_ARRAY_TASK_ID", k);
+    }
+    cmd.output()
+        .unwrap_or_else(|e| panic!("scripts/{name} does not run: {e}"))
+}

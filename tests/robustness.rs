@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use crate::util::{script, temp_dir};
+use crate::util::{script, temp_dir, TINY_ERASE_GRID};
 
 fn robustness(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
     let os = |s: &'static str| std::ffi::OsStr::new(s);
@@ -28,11 +28,7 @@ fn robustness(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Out
 fn each_perturbation_is_a_sweep_of_its_own_world_and_the_report_lists_them() {
     let dir = temp_dir("robustness");
     let grid = dir.join("g.toml");
-    std::fs::write(
-        &grid,
-        "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6, 6.9]\ntrials = 1\nseed = 7\nduration_s = 4.0\n",
-    )
-    .expect("grid");
+    std::fs::write(&grid, TINY_ERASE_GRID).expect("grid");
     let out = dir.join("out");
     for k in ["0", "1"] {
         let o = robustness(&out, &grid, Some(k), &[]);

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Output;
 
-use crate::util::{script, temp_dir};
+use crate::util::{script, temp_dir, TINY_ERASE_GRID};
 
 fn study(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
     let os = |s: &'static str| std::ffi::OsStr::new(s);
@@ -29,11 +29,7 @@ fn study(out: &Path, grid: &Path, task: Option<&str>, args: &[&str]) -> Output {
 fn the_study_runs_as_array_tasks_one_seed_each_and_reports_them() {
     let dir = temp_dir("study");
     let grid = dir.join("g.toml");
-    std::fs::write(
-        &grid,
-        "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6, 6.9]\ntrials = 1\nseed = 7\nduration_s = 4.0\n",
-    )
-    .expect("grid");
+    std::fs::write(&grid, TINY_ERASE_GRID).expect("grid");
     let out = dir.join("out");
     for k in ["0", "1"] {
         let o = study(&out, &grid, Some(k), &[]);

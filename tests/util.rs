@@ -83,3 +83,10 @@ pub fn script(
     cmd.output()
         .unwrap_or_else(|e| panic!("scripts/{name} does not run: {e}"))
 }
+
+/// A sweep grid of two erasing trials of 4 s (the scripts' tests).
+#[allow(
+    dead_code,
+    reason = "the integration binary's; the touch test binary has no use"
+)]
+pub const TINY_ERASE_GRID: &str = "task = \"erase\"\nmethods = [\"nn\"]\nfreqs_hz = [1.22]\nheights_cm = [5.6, 6.9]\ntrials = 1\nseed = 7\nduration_s = 4.0\n";

@@ -26,7 +26,11 @@ pub fn data_root() -> &'static std::path::Path {
 
 /// The workspace root this crate was built in.
 pub fn build_root() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    let crate_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // the workspace root without a `..` in it (it shows in messages)
+    crate_dir
+        .parent()
+        .map_or_else(|| crate_dir.join(".."), std::path::Path::to_path_buf)
 }
 
 /// Sets [`data_root`] for the process; `false` if it was already fixed (by a call or

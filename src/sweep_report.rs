@@ -74,7 +74,12 @@ pub fn write(
     {
         // whose demonstration the baselines replay: the model the sweep's cache chose
         let model = sweep::driver_cache(grid)?.reference_model().to_path_buf();
-        let reference = if model == experiments::task::default_model_dir() {
+        let same =
+            |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => a == b,
+            };
+        let reference = if same(&model, &experiments::task::default_model_dir()) {
             "the shipped model (`nn`)".to_string()
         } else {
             format!("`{}`", model.display())

@@ -272,8 +272,14 @@ fn motion_copying_replays_the_demonstrations_of_the_model_it_is_compared_with() 
         let (o, out) = sweep(&format!("{},motion-copy", model.display()), name);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+        // the shipped model is named as such, however its directory is written
+        let whose = if model == shipped {
+            "the shipped model (`nn`)".to_string()
+        } else {
+            format!("`{}`", model.display())
+        };
         assert!(
-            report.contains(&format!("of the person `{}` learned from", model.display())),
+            report.contains(&format!("of the person {whose} learned from")),
             "{report}"
         );
         let csv = std::fs::read_to_string(out.join("results.csv")).expect("results");

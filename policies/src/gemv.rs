@@ -43,6 +43,8 @@ pub(crate) struct Gemv {
     /// `Wᵀ`, `[k, n]` row-major: one input's weights to every output are contiguous.
     wt: Vec<f32>,
     fused: bool,
+    /// The CPU can run the fused chain as vector FMAs.
+    fma: bool,
     /// One depth block's sums.
     acc: Vec<f32>,
 }
@@ -62,6 +64,7 @@ impl Gemv {
             k,
             wt,
             fused: sgemm_is_fused(),
+            fma: has_fma(),
             acc: vec![0.0; n],
         }
     }
@@ -80,7 +83,7 @@ impl Gemv {
             let wt = &self.wt[block * SGEMM_KC * self.n..];
             self.acc.fill(0.0);
             if self.fused {
-                fused_chain(xs, wt, &mut self.acc);
+                fused_chain(xs, wt, &mut self.acc, self.fma);
             } else {
                 plain_chain(xs, wt, &mut self.acc);
             }
@@ -91,18 +94,32 @@ impl Gemv {
     }
 }
 
-/// `acc_j = x_k·w_kj + acc_j` over `k` with one rounding per step.
-fn fused_chain(x: &[f32], wt: &[f32], acc: &mut [f32]) {
+/// Whether this CPU runs [`fused_chain_fma`] (FMA and AVX2).
+fn has_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has FMA (checked just above), all this function needs.
+        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `acc_j = x_k·w_kj + acc_j` over `k` with one rounding per step; `fma`: the CPU has
+/// FMA and AVX2 ([`has_fma`]), so the loop can run as vector FMAs.
+fn fused_chain(x: &[f32], wt: &[f32], acc: &mut [f32], fma: bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if fma {
+            // SAFETY: `fma` says the CPU has FMA and AVX2, all this function needs.
             #[allow(unsafe_code)]
             unsafe {
                 return fused_chain_fma(x, wt, acc);
             }
         }
     }
+    let _ = fma;
     chain(x, wt, acc, f32::mul_add);
 }
 
@@ -166,7 +183,10 @@ mod tests {
         // a sum that one rounding and two roundings give differently
         let (x, w) = ([1.0 + f32::EPSILON], [1.0 - f32::EPSILON]);
         let (mut fused, mut plain) = ([-1.0f32], [-1.0f32]);
-        fused_chain(&x, &w, &mut fused);
+        fused_chain(&x, &w, &mut fused, has_fma());
+        let mut fused_scalar = [-1.0f32];
+        fused_chain(&x, &w, &mut fused_scalar, false);
+        assert_eq!(fused_scalar, fused);
         plain_chain(&x, &w, &mut plain);
         assert_eq!(plain[0], 0.0);
         assert_eq!(fused[0], -f32::EPSILON * f32::EPSILON);

@@ -5,7 +5,7 @@
 # model stays at least as successful as motion copying at every height.
 #
 #   on one machine:      scripts/robustness.sh
-#   as a SLURM array:    sbatch --array=0-6 scripts/robustness.sh   (one perturbation per
+#   as a SLURM array:    sbatch --array=0-7 scripts/robustness.sh   (from the checkout; one perturbation per
 #                        task, SLURM_ARRAY_TASK_ID picks it), then: scripts/robustness.sh report
 #
 # Settings (environment): PERTURBATIONS (space-separated specs, "none" for the shipped
@@ -20,6 +20,10 @@
 #SBATCH --time=00:10:00
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+# sbatch runs a spool copy of the script: the checkout is where the job was submitted
+if [ ! -f "$root/scripts/lib/array.sh" ] && [ -n "${SLURM_SUBMIT_DIR:-}" ]; then
+    root=$SLURM_SUBMIT_DIR
+fi
 bin=${SIMBENCH:-$root/target/release/simbench}
 out=${OUT:-$root/out/robustness}
 model=${MODEL:-nn}
@@ -48,19 +52,6 @@ report() {
     python3 "$root/scripts/sweep_table.py" --label perturbation --noun runs "${args[@]}"
 }
 
-case "${1:-}" in
-    report) report; exit 0 ;;
-    "") ;;
-    *) echo "usage: scripts/robustness.sh [report]" >&2; exit 2 ;;
-esac
-if [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
-    k=$SLURM_ARRAY_TASK_ID
-    if [ "$k" -ge "${#perturbations[@]}" ]; then
-        echo "SLURM_ARRAY_TASK_ID=$k: expected 0–$((${#perturbations[@]} - 1)), one per perturbation in PERTURBATIONS" >&2
-        exit 2
-    fi
-    one "$k"
-else
-    for k in "${!perturbations[@]}"; do one "$k"; done
-    report
-fi
+# shellcheck source=scripts/lib/array.sh
+. "$root/scripts/lib/array.sh"
+array_main scripts/robustness.sh "${#perturbations[@]}" "perturbation in PERTURBATIONS" one report "${1:-}"

@@ -5,7 +5,7 @@
 # the worst. Each seed is independent, so the same script runs
 #
 #   on one machine:      scripts/study.sh                  (seeds one after another)
-#   as a SLURM array:    sbatch --array=0-4 scripts/study.sh   (one seed per array task;
+#   as a SLURM array:    sbatch --array=0-4 scripts/study.sh   (from the checkout; one seed per array task;
 #                        SLURM_ARRAY_TASK_ID picks the seed from SEEDS), then, once every
 #                        task has finished: scripts/study.sh report
 #
@@ -22,6 +22,10 @@
 #SBATCH --time=01:00:00
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+# sbatch runs a spool copy of the script: the checkout is where the job was submitted
+if [ ! -f "$root/scripts/lib/array.sh" ] && [ -n "${SLURM_SUBMIT_DIR:-}" ]; then
+    root=$SLURM_SUBMIT_DIR
+fi
 bin=${SIMBENCH:-$root/target/release/simbench}
 out=${OUT:-$root/out/study}
 read -r -a seeds <<< "${SEEDS:-0 1 2 3 4}"
@@ -60,19 +64,8 @@ report() {
     python3 "$root/scripts/sweep_table.py" --label seed --noun seeds "${args[@]}"
 }
 
-case "${1:-}" in
-    report) report; exit 0 ;;
-    "") ;;
-    *) echo "usage: scripts/study.sh [report]" >&2; exit 2 ;;
-esac
-if [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
-    k=$SLURM_ARRAY_TASK_ID
-    if [ "$k" -ge "${#seeds[@]}" ]; then
-        echo "SLURM_ARRAY_TASK_ID=$k: expected 0–$((${#seeds[@]} - 1)), one per seed in SEEDS" >&2
-        exit 2
-    fi
-    one_seed "${seeds[$k]}"
-else
-    for s in "${seeds[@]}"; do one_seed "$s"; done
-    report
-fi
+one_task() { one_seed "${seeds[$1]}"; }
+
+# shellcheck source=scripts/lib/array.sh
+. "$root/scripts/lib/array.sh"
+array_main scripts/study.sh "${#seeds[@]}" "seed in SEEDS" one_task report "${1:-}"

@@ -69,6 +69,27 @@ fn each_perturbation_is_a_sweep_of_its_own_world_and_the_report_lists_them() {
         "{table}"
     );
     assert!(table.contains("2 runs: NN overall mean"), "{table}");
+    // as sbatch runs it: a copy of the script in a spool directory, the checkout where
+    // the job was submitted
+    let spool = dir.join("spool");
+    std::fs::create_dir_all(&spool).expect("spool");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let copy = spool.join("slurm_script");
+    std::fs::copy(root.join("scripts/robustness.sh"), &copy).expect("copy");
+    let o = std::process::Command::new("bash")
+        .arg(&copy)
+        .current_dir(root)
+        .env("SIMBENCH", env!("CARGO_BIN_EXE_simbench"))
+        .env("SLURM_SUBMIT_DIR", root)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("PERTURBATIONS", "none joint-friction=1.5")
+        .env("OUT", dir.join("out-sbatch"))
+        .env("GRID", &grid)
+        .env("JOBS", "1")
+        .output()
+        .expect("the spool copy runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("out-sbatch/run-1/summary.json").is_file());
     let beyond = robustness(&out, &grid, Some("2"), &[]);
     assert_eq!(beyond.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&beyond.stderr).contains("SLURM_ARRAY_TASK_ID=2"));

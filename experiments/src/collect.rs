@@ -452,6 +452,60 @@ mod tests {
         (var.sqrt(), entry.extra["success"] == true)
     }
 
+    /// The slave eraser's mean radius \[m\] over 0.5–2 s of a 3 s demonstration (the
+    /// eraser settled on the paper, before the first radial correction).
+    fn landing_radius_m(start_aim_error_m: f64, seed: u64) -> f64 {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let plan = CollectPlan::load(&root.join("scenarios/collect.toml")).expect("plan");
+        let device = DeviceParams::load(&root.join("assets/touch.toml")).expect("device");
+        let mut operator = plan.operator.clone();
+        operator.start_aim_error_m = start_aim_error_m;
+        let erase = plan.erase.as_ref().expect("erase");
+        let spec = EpisodeSpec {
+            index: 0,
+            freq_hz: 1.22,
+            height_m: 0.056,
+            seed,
+            duration_s: 3.0,
+        };
+        let (ep, _) = demonstrate(
+            &device,
+            erase,
+            &operator,
+            spec,
+            &mut crate::observe::Unobserved,
+        )
+        .expect("episode");
+        let (upper_arm_m, tool_m) = (
+            device.spec.links.upper_arm_m,
+            device.spec.links.gimbal_m + erase.eraser_length_m,
+        );
+        let th2 = ep.column("slave_theta2_rad").expect("θ2");
+        let th3 = ep.column("slave_theta3_rad").expect("θ3");
+        let radii: Vec<f64> = (500..2000)
+            .map(|k| upper_arm_m * th2[k].cos() + tool_m * th3[k].sin())
+            .collect();
+        radii.iter().sum::<f64>() / radii.len() as f64
+    }
+
+    #[test]
+    fn a_start_aim_error_starts_the_demonstrations_off_the_line_by_up_to_its_size() {
+        let error_m = 0.01;
+        let seeds = 0..6;
+        let steady: Vec<f64> = seeds.clone().map(|s| landing_radius_m(0.0, s)).collect();
+        let aimed: Vec<f64> = seeds.map(|s| landing_radius_m(error_m, s)).collect();
+        let spread = |r: &[f64]| {
+            r.iter().cloned().fold(f64::MIN, f64::max) - r.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        // without it every seed lands where the start pose puts the eraser
+        assert!(spread(&steady) < 0.002, "landing radii {steady:?}");
+        // with it the landings spread over the range, each within the error of the steady one
+        assert!(spread(&aimed) > 0.5 * error_m, "landing radii {aimed:?}");
+        for (a, s) in aimed.iter().zip(&steady) {
+            assert!((a - s).abs() <= 1.2 * error_m, "landed {a} m, steady {s} m");
+        }
+    }
+
     #[test]
     fn the_wandering_aim_shows_in_the_posture_and_the_person_still_erases() {
         let (steady, ok_steady) = shoulder_spread_rad(0.0);

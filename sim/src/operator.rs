@@ -82,6 +82,15 @@ pub struct OperatorParams {
     /// correction notices the eraser off the line).
     #[serde(default)]
     pub aim_drift_m: f64,
+    /// Largest radial error of where the person first aims the stroke, off the stylus's
+    /// start position \[m\], drawn uniformly within ±this once per demonstration (bounded:
+    /// a person starts on the paper, and the plate is ±5 cm): a person picks the
+    /// stylus up where it lies and finds the line by looking, so the demonstrations
+    /// start off the line by a centimetre or two and show the recovery (the DART idea
+    /// of demonstrations that visit, and leave, the states a learner's error reaches).
+    /// Left out of a written plan when 0, so older plans' manifests are reproduced.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub start_aim_error_m: f64,
     /// What the person takes for the erasing progress they press for. Left out of a
     /// written plan when it is the serde default, so that manifests of older datasets
     /// are reproduced byte for byte.
@@ -102,6 +111,10 @@ pub enum PerceivedProgress {
     /// say, so that older plans give their demonstrations byte for byte).
     #[default]
     ErasedCells,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl PerceivedProgress {
@@ -153,14 +166,21 @@ impl Operator {
         let start = kinematics::tool_position_m(&master.geometry, &rig.true_angles_rad().master);
         let delay_ticks = (params.reaction_delay_s / control::CONTROL_PERIOD_S).round() as usize;
         let swing = rig.env().params().working_area.half_angle_rad + params.target_turn_margin_rad;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_6572_6174_6f72);
+        // drawn only when on, so `start_aim_error_m = 0` is the earlier person draw for draw
+        let aim_error_m = if params.start_aim_error_m > 0.0 {
+            params.start_aim_error_m * rng.gen_range(-1.0..=1.0)
+        } else {
+            0.0
+        };
         Self {
             freq_cmd_hz,
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6f70_6572_6174_6f72),
+            rng,
             time_s: 0.0,
             phase_rad: 0.0,
             rate_factor: 1.0,
             swing_rad: swing,
-            radius_m: start[0].hypot(start[1]),
+            radius_m: start[0].hypot(start[1]) + aim_error_m,
             press_n: params.initial_press_n,
             percepts: VecDeque::with_capacity(delay_ticks + 1),
             delay_ticks,

@@ -678,6 +678,12 @@ impl CollectPlan {
             "0–0.01 m",
         )?;
         check(
+            "operator.start_aim_error_m",
+            o.start_aim_error_m,
+            (0.0..=0.03).contains(&o.start_aim_error_m),
+            "0–0.03 m",
+        )?;
+        check(
             "operator.target_turn_margin_rad",
             o.target_turn_margin_rad,
             (0.0..=0.3).contains(&o.target_turn_margin_rad),

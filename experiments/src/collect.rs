@@ -423,29 +423,40 @@ fn device_summary(d: &DeviceParams) -> serde_json::Value {
 mod tests {
     use super::*;
 
-    /// Spread (standard deviation) of the slave's shoulder angle θ2 over the strokes.
-    fn shoulder_spread_rad(aim_drift_m: f64) -> (f64, bool) {
+    /// A demonstration of the default person, with `tweak` applied to their parameters,
+    /// at 1.22 Hz on the 5.6 cm paper; and the device and erasing parameters it ran with.
+    fn demo(
+        tweak: impl FnOnce(&mut OperatorParams),
+        seed: u64,
+        duration_s: f64,
+    ) -> (Episode, EpisodeEntry, DeviceParams, EraseParams) {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let plan = CollectPlan::load(&root.join("scenarios/collect.toml")).expect("plan");
         let device = DeviceParams::load(&root.join("assets/touch.toml")).expect("device");
         let mut operator = plan.operator.clone();
-        operator.aim_drift_m = aim_drift_m;
+        tweak(&mut operator);
         let spec = EpisodeSpec {
             index: 0,
             freq_hz: 1.22,
             height_m: 0.056,
-            seed: 3,
-            duration_s: 12.0,
+            seed,
+            duration_s,
         };
-        let erase = plan.erase.as_ref().expect("erase");
+        let erase = plan.erase.clone().expect("erase");
         let (ep, entry) = demonstrate(
             &device,
-            erase,
+            &erase,
             &operator,
             spec,
             &mut crate::observe::Unobserved,
         )
         .expect("episode");
+        (ep, entry, device, erase)
+    }
+
+    /// Spread (standard deviation) of the slave's shoulder angle θ2 over the strokes.
+    fn shoulder_spread_rad(aim_drift_m: f64) -> (f64, bool) {
+        let (ep, entry, ..) = demo(|o| o.aim_drift_m = aim_drift_m, 3, 12.0);
         let th2 = &ep.column("slave_theta2_rad").expect("θ2")[3000..];
         let mean = th2.iter().sum::<f64>() / th2.len() as f64;
         let var = th2.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / th2.len() as f64;
@@ -455,27 +466,7 @@ mod tests {
     /// The slave eraser's mean radius \[m\] over 0.5–2 s of a 3 s demonstration (the
     /// eraser settled on the paper, before the first radial correction).
     fn landing_radius_m(start_aim_error_m: f64, seed: u64) -> f64 {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let plan = CollectPlan::load(&root.join("scenarios/collect.toml")).expect("plan");
-        let device = DeviceParams::load(&root.join("assets/touch.toml")).expect("device");
-        let mut operator = plan.operator.clone();
-        operator.start_aim_error_m = start_aim_error_m;
-        let erase = plan.erase.as_ref().expect("erase");
-        let spec = EpisodeSpec {
-            index: 0,
-            freq_hz: 1.22,
-            height_m: 0.056,
-            seed,
-            duration_s: 3.0,
-        };
-        let (ep, _) = demonstrate(
-            &device,
-            erase,
-            &operator,
-            spec,
-            &mut crate::observe::Unobserved,
-        )
-        .expect("episode");
+        let (ep, _, device, erase) = demo(|o| o.start_aim_error_m = start_aim_error_m, seed, 3.0);
         let (upper_arm_m, tool_m) = (
             device.spec.links.upper_arm_m,
             device.spec.links.gimbal_m + erase.eraser_length_m,

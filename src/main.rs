@@ -16,37 +16,11 @@ mod training;
 
 /// Training allocates and frees tens of megabytes per mini-batch; glibc's malloc hands
 /// such blocks back to the kernel each time, and the page faults of getting them again
-/// cost a fifth of the training time. mimalloc keeps them (see [`keep_freed_memory`]).
+/// cost a fifth of the training time. mimalloc keeps them.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// `mi_option_purge_delay` in mimalloc v3's `mi_option_e` (`include/mimalloc.h` of the
-/// libmimalloc-sys version in Cargo.lock; the crate's own constants predate it).
-const MI_OPTION_PURGE_DELAY: std::ffi::c_int = 15;
-
-#[allow(unsafe_code)]
-extern "C" {
-    /// mimalloc's `void mi_option_set(mi_option_t option, long value)`, linked from the
-    /// static library the `mimalloc` crate builds.
-    fn mi_option_set(option: std::ffi::c_int, value: std::ffi::c_long);
-}
-
-/// Tells mimalloc never to return freed pages to the kernel. By default it purges them
-/// 10 ms after they are freed, so every training mini-batch and every sweep trial
-/// faulted its buffers in again, each fault zeroing a page (6,577 page faults in
-/// `bench --what train`, against 449 without the purge). What a process has used once it
-/// keeps (the resident size stays at its peak: 171 MiB for training the default shape).
-fn keep_freed_memory() {
-    #[allow(unsafe_code)]
-    // SAFETY: `mi_option_set` takes any option index and value; it only stores the value
-    // (an out-of-range index is ignored). Called before any thread is started.
-    unsafe {
-        mi_option_set(MI_OPTION_PURGE_DELAY, -1);
-    }
-}
-
 fn main() -> ExitCode {
-    keep_freed_memory();
     // Ctrl-C, SIGTERM and SIGHUP end a run cleanly: the loops see the request at their
     // next tick, and the process exits with 128 + the signal's number. Failing to
     // install the handler is not fatal.

@@ -467,14 +467,21 @@ mod tests {
     /// eraser settled on the paper, before the first radial correction).
     fn landing_radius_m(start_aim_error_m: f64, seed: u64) -> f64 {
         let (ep, _, device, erase) = demo(|o| o.start_aim_error_m = start_aim_error_m, seed, 3.0);
-        let (upper_arm_m, tool_m) = (
-            device.spec.links.upper_arm_m,
-            device.spec.links.gimbal_m + erase.eraser_length_m,
-        );
-        let th2 = ep.column("slave_theta2_rad").expect("θ2");
-        let th3 = ep.column("slave_theta3_rad").expect("θ3");
+        // the eraser's face, beyond the gimbal
+        let g = sim::kinematics::Geometry {
+            tool_m: device.spec.links.gimbal_m + erase.eraser_length_m,
+            ..device.spec.links.geometry()
+        };
+        let theta: Vec<&[f64]> = ["slave_theta1_rad", "slave_theta2_rad", "slave_theta3_rad"]
+            .iter()
+            .map(|c| ep.column(c).expect("θ"))
+            .collect();
         let radii: Vec<f64> = (500..2000)
-            .map(|k| upper_arm_m * th2[k].cos() + tool_m * th3[k].sin())
+            .map(|k| {
+                let p =
+                    sim::kinematics::tool_position_m(&g, &[theta[0][k], theta[1][k], theta[2][k]]);
+                p[0].hypot(p[1])
+            })
             .collect();
         radii.iter().sum::<f64>() / radii.len() as f64
     }

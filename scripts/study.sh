@@ -14,7 +14,8 @@
 # EPOCHS (default 1500), CHECKPOINT_EVERY (default 50), ENSEMBLE (snapshots in the
 # ensemble; default 5), SWEEP_TRIALS (default: the
 # grid's 3), SELECT_GRID and SWEEP_GRID (default: the shipped grids), JOBS (threads per
-# task; default: what the machine has). The demonstrations are collected once, by the
+# task; default: what the machine has), TRAIN_ARGS (more `simbench train` options, e.g.
+# "--target master" for the paper's output form; default none). The demonstrations are collected once, by the
 # first task that finds them missing (a lock makes concurrent tasks wait), in OUT/demos.
 # One seed's run takes about 25 minutes on 2 cores.
 #SBATCH --job-name=simbench-study
@@ -49,7 +50,7 @@ one_seed() {
     local s=$1 d="$out/seed-$1"
     demos
     "$bin" train --data "$out/demos" --out "$d/model" --seed "$s" --epochs "$epochs" \
-        --checkpoint-every "$every" --force > /dev/null
+        --checkpoint-every "$every" --force ${TRAIN_ARGS:-} > /dev/null
     "$bin" select --models "$d/model" --out "$d/select" --ensemble "$ensemble" --jobs "$jobs" --force \
         ${SELECT_GRID:+--grid "$SELECT_GRID"} > /dev/null
     "$bin" sweep --methods "$d/select/ensemble,motion-copy" --out "$d/sweep" --jobs "$jobs" \

@@ -171,6 +171,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, Be
         architecture: cfg,
         input_norm: norm,
         target_norm: tnorm,
+        target: crate::training_data::TargetForm::Master,
         dataset: model::DatasetInfo {
             path: String::new(),
             fingerprint: String::new(),

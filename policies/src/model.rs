@@ -19,7 +19,7 @@ use control::JointState;
 use serde::{Deserialize, Serialize};
 
 use crate::cnn_lstm::{CnnLstm, CnnLstmConfig, Stepper};
-use crate::training_data::{MinMax, INPUTS, TARGETS};
+use crate::training_data::{MinMax, TargetForm, INPUTS, TARGETS};
 use crate::{ConfigError, Observation, Policy, PolicyError};
 
 /// `format` of a model's config.json.
@@ -94,8 +94,12 @@ pub struct ModelConfig {
     pub architecture: CnnLstmConfig,
     /// Max–min statistics of the 10 inputs (slave θ, θ̇, τ and the frequency command).
     pub input_norm: MinMax,
-    /// Max–min statistics of the 9 targets (master θ, θ̇, τ).
+    /// Max–min statistics of the 9 targets (master θ, θ̇, τ, or their residuals).
     pub target_norm: MinMax,
+    /// What the outputs are: the master's response (absent: every model written before
+    /// the option) or its residual on the slave's ([`TargetForm`]).
+    #[serde(default, skip_serializing_if = "TargetForm::is_master")]
+    pub target: TargetForm,
     /// The training data.
     pub dataset: DatasetInfo,
     /// The training run (of the first member, for an ensemble).
@@ -514,7 +518,10 @@ pub fn load_members(dir: &Path) -> Result<(Vec<CnnLstm>, ModelConfig), ModelErro
 fn ensemble_mismatch(first: &ModelConfig, other: &ModelConfig) -> Option<&'static str> {
     if first.architecture != other.architecture {
         Some("architecture")
-    } else if first.input_norm != other.input_norm || first.target_norm != other.target_norm {
+    } else if first.input_norm != other.input_norm
+        || first.target_norm != other.target_norm
+        || first.target != other.target
+    {
         Some("input or target normalisation")
     } else if first.dataset.fingerprint != other.dataset.fingerprint {
         Some("training data (dataset fingerprint)")
@@ -635,6 +642,7 @@ impl Policy for CnnLstmPolicy {
             x[6 + j] = s.torque_nm[j] as f32;
         }
         x[INPUTS - 1] = obs.freq_cmd_hz as f32;
+        let x_raw = x;
         let x = self.config.input_norm.normalize(&x);
         // the mean of the normalised predictions: denormalising is affine, so this is
         // the mean prediction in physical units
@@ -646,7 +654,10 @@ impl Policy for CnnLstmPolicy {
                 *m += v / n;
             }
         }
-        let y = self.config.target_norm.denormalize(&mean);
+        let y = self
+            .config
+            .target
+            .decode(&x_raw, &self.config.target_norm.denormalize(&mean));
         Ok(JointState {
             theta_rad: std::array::from_fn(|j| y[j] as f64),
             omega_rad_s: std::array::from_fn(|j| y[3 + j] as f64),

@@ -28,7 +28,9 @@ use crate::cnn_lstm::{CnnLstm, CnnLstmConfig};
 use crate::dataset::{self, DatasetError, Manifest};
 use crate::error::ConfigError;
 use crate::model::{self, DatasetInfo, ModelConfig, ModelError, TrainingInfo};
-use crate::training_data::{self, MinMax, Sequence, TrainingDataError, INPUTS, TARGETS};
+use crate::training_data::{
+    self, MinMax, Sequence, TargetForm, TrainingDataError, INPUTS, TARGETS,
+};
 
 /// Hyper-parameters of a training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +58,10 @@ pub struct TrainConfig {
     /// runs.
     #[serde(default)]
     pub input_noise: f64,
+    /// What the network outputs ([`TargetForm`]); a checkpoint written before this
+    /// option existed trained on the master's response.
+    #[serde(default)]
+    pub target: TargetForm,
 }
 
 impl Default for TrainConfig {
@@ -70,6 +76,7 @@ impl Default for TrainConfig {
             val_fraction: 0.1,
             checkpoint_every: 50,
             input_noise: 0.0,
+            target: TargetForm::Master,
         }
     }
 }
@@ -575,7 +582,12 @@ pub fn train(
         return Err(TrainError::Exists(out.to_path_buf()));
     }
     let manifest = Manifest::load(data)?;
-    let seqs = training_data::augmented_sequences(data)?;
+    let mut seqs = training_data::augmented_sequences(data)?;
+    for s in &mut seqs {
+        for (x, y) in s.inputs.iter().zip(s.targets.iter_mut()) {
+            *y = cfg.target.encode(x, y);
+        }
+    }
     let fingerprint = dataset::fingerprint(data)?;
     let inorm = MinMax::fit(seqs.iter().flat_map(|s| s.inputs.iter().copied()));
     let tnorm = MinMax::fit(seqs.iter().flat_map(|s| s.targets.iter().copied()));
@@ -673,6 +685,7 @@ pub fn train(
         architecture: cfg.architecture,
         input_norm: inorm.clone(),
         target_norm: tnorm.clone(),
+        target: cfg.target,
         dataset: dataset_info.clone(),
         training: TrainingInfo {
             epochs,
@@ -840,6 +853,7 @@ mod tests {
             val_fraction: 0.2,
             checkpoint_every: 5,
             input_noise: 0.0,
+            target: TargetForm::Master,
         }
     }
 
@@ -1079,6 +1093,84 @@ mod tests {
             v.chunks(INPUTS).all(|r| r[INPUTS - 1] == 0.0),
             "the frequency is untouched"
         );
+    }
+
+    #[test]
+    fn a_residual_model_predicts_the_master_by_adding_the_slave_back() {
+        use crate::{Observation, Policy};
+        let data = swings("residual");
+        let out = out_dir("residual");
+        let cfg = TrainConfig {
+            target: TargetForm::Residual,
+            ..tiny(60)
+        };
+        let r = go(&data, &out, &cfg, false).expect("train");
+        assert_eq!(r.model.target, TargetForm::Residual);
+        let text = std::fs::read_to_string(out.join(model::CONFIG_FILE)).expect("config");
+        assert!(text.contains("\"target\": \"residual\""), "{text}");
+        let first = r.history[0].train_loss;
+        let last = r.history.last().expect("epochs").train_loss;
+        assert!(last < first / 10.0, "loss {first} → {last}");
+
+        // closed over the training data's first sequence, the policy's output is the
+        // master's response (which spans 0.6 in every channel), not the residual
+        let seq = &training_data::augmented_sequences(&data).expect("data")[0];
+        let mut policy = model::CnnLstmPolicy::load(&out).expect("load");
+        let mut err = [0.0f64; TARGETS];
+        for (x, m) in seq.inputs.iter().zip(&seq.targets) {
+            let y = policy
+                .step(&Observation {
+                    slave: control::JointState {
+                        theta_rad: std::array::from_fn(|j| x[j] as f64),
+                        omega_rad_s: std::array::from_fn(|j| x[3 + j] as f64),
+                        torque_nm: std::array::from_fn(|j| x[6 + j] as f64),
+                    },
+                    freq_cmd_hz: x[INPUTS - 1] as f64,
+                })
+                .expect("step");
+            let y: Vec<f64> = y
+                .theta_rad
+                .iter()
+                .chain(&y.omega_rad_s)
+                .chain(&y.torque_nm)
+                .copied()
+                .collect();
+            for i in 0..TARGETS {
+                err[i] += (y[i] - m[i] as f64).abs() / seq.inputs.len() as f64;
+            }
+        }
+        for (i, e) in err.iter().enumerate() {
+            assert!(
+                *e < 0.06,
+                "channel {i}: mean error {e} against a span of 0.6"
+            );
+        }
+
+        // a residual model and a master model do not average
+        let m = out_dir("residual-master");
+        go(&data, &m, &tiny(2), false).expect("train master");
+        let e = model::save_ensemble(&out_dir("residual-mixed"), &[out.clone(), m])
+            .expect_err("mixed forms");
+        assert!(e.to_string().contains("normalisation"), "{e}");
+    }
+
+    #[test]
+    fn target_forms_round_trip_and_the_reaction_enters_with_its_sign() {
+        let x: [f32; INPUTS] = std::array::from_fn(|i| 0.1 * i as f32 - 0.3);
+        let m: [f32; TARGETS] = std::array::from_fn(|i| 0.07 * i as f32 + 0.2);
+        for form in [TargetForm::Master, TargetForm::Residual] {
+            let back = form.decode(&x, &form.encode(&x, &m));
+            for i in 0..TARGETS {
+                assert!((back[i] - m[i]).abs() < 1e-6, "{form} channel {i}");
+            }
+            assert_eq!(form.to_string().parse::<TargetForm>(), Ok(form));
+        }
+        let r = TargetForm::Residual.encode(&x, &m);
+        assert_eq!(r[1], m[1] - x[1], "θ: master minus slave");
+        assert_eq!(r[7], m[7] + x[7], "τ: master plus the slave's reaction");
+        assert_eq!(TargetForm::Master.encode(&x, &m), m);
+        let e = "slave".parse::<TargetForm>().expect_err("unknown form");
+        assert!(e.contains("`slave`") && e.contains("residual"), "{e}");
     }
 
     /// The policy's predictions over a few steps of a made-up slave response.

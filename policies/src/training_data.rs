@@ -41,6 +41,86 @@ pub(crate) const MASTER: [&str; 9] = [
     "master_tau3_nm",
 ];
 
+/// What the network's nine outputs are, given the slave's response `s` (θ, θ̇, τ) at
+/// the step it observes and the master's response `m` 20 ms later.
+///
+/// The paper's network outputs the master's response itself. The master leads the
+/// slave by little: over the default demonstrations the master's θ2 20 ms ahead differs
+/// from the slave's θ2 now by 0.0033 rad (standard deviation) while θ2 itself spans
+/// 0.44 rad, so a network that outputs the master's angles spends nearly all of its
+/// normalised range on copying its input and resolves the part that steers the arm — the
+/// press and the posture's correction — no finer than its error on the whole. `Residual`
+/// outputs what the master does *beyond* the slave: `θm − θs`, `θ̇m − θ̇s` and
+/// `τm + τs` (the reaction, by action and reaction, is the master's torque with its sign
+/// reversed), each max–min normalised over its own range; the policy adds the slave's
+/// response back, so it still predicts the master's response 20 ms ahead (a skip
+/// connection from the input to the output, as in residual networks).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetForm {
+    /// The master's response (the paper's; what every model before this option learned).
+    #[default]
+    Master,
+    /// The master's response relative to the slave's (see the type's documentation).
+    Residual,
+}
+
+impl TargetForm {
+    /// `true` for [`TargetForm::Master`] (serde's `skip_serializing_if`).
+    pub fn is_master(&self) -> bool {
+        matches!(self, Self::Master)
+    }
+
+    /// Sign of the slave's value in channel `i` of the residual: θ and θ̇ are subtracted,
+    /// τ added.
+    fn slave_sign(i: usize) -> f32 {
+        if i < 6 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
+    /// The network's target for the slave's input `x` and the master's response `m`.
+    pub fn encode(self, x: &[f32; INPUTS], m: &[f32; TARGETS]) -> [f32; TARGETS] {
+        match self {
+            Self::Master => *m,
+            Self::Residual => std::array::from_fn(|i| m[i] - Self::slave_sign(i) * x[i]),
+        }
+    }
+
+    /// The master's response from the network's output `y` (denormalised) and the
+    /// slave's input `x`: the inverse of [`TargetForm::encode`].
+    pub fn decode(self, x: &[f32; INPUTS], y: &[f32; TARGETS]) -> [f32; TARGETS] {
+        match self {
+            Self::Master => *y,
+            Self::Residual => std::array::from_fn(|i| y[i] + Self::slave_sign(i) * x[i]),
+        }
+    }
+}
+
+impl std::str::FromStr for TargetForm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "master" => Ok(Self::Master),
+            "residual" => Ok(Self::Residual),
+            other => Err(format!(
+                "target form `{other}`: expected `master` or `residual`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for TargetForm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Master => "master",
+            Self::Residual => "residual",
+        })
+    }
+}
+
 /// One down-sampled sequence at the policy rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sequence {

@@ -38,6 +38,11 @@ pub(super) struct TrainArgs {
     /// deviation; 0, the paper's setting, adds none).
     #[arg(long, default_value_t = 0.0)]
     input_noise: f64,
+    /// What the network outputs: `master`, the master's response 20 ms ahead (the
+    /// paper's), or `residual`, that response relative to the slave's now (θm − θs,
+    /// θ̇m − θ̇s, τm + τs), which the policy adds back (docs/learning.md).
+    #[arg(long, default_value_t = policies::training_data::TargetForm::Master)]
+    target: policies::training_data::TargetForm,
     /// Convolution channels (the paper compared 9 and 16).
     #[arg(long, default_value_t = 16)]
     conv_channels: usize,
@@ -77,6 +82,7 @@ pub(super) fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         val_fraction: a.val_fraction,
         checkpoint_every: a.checkpoint_every,
         input_noise: a.input_noise,
+        target: a.target,
     };
     cfg.validate()?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());

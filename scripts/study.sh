@@ -15,8 +15,9 @@
 # ensemble; default 5), SWEEP_TRIALS (default: the
 # grid's 3), SELECT_GRID and SWEEP_GRID (default: the shipped grids), JOBS (threads per
 # task; default: what the machine has), TRAIN_ARGS (more `simbench train` options, e.g.
-# "--target residual" for the output relative to the slave's; default none). The demonstrations are collected once, by the
-# first task that finds them missing (a lock makes concurrent tasks wait), in OUT/demos.
+# "--target residual" for the output relative to the slave's; default none). The
+# demonstrations are collected once, by the first task that finds them missing (a lock
+# makes concurrent tasks wait), in OUT/demos.
 # One seed's run takes about 25 minutes on 2 cores.
 #SBATCH --job-name=simbench-study
 #SBATCH --cpus-per-task=2

@@ -67,11 +67,12 @@ pub fn write(
             grid.perturb
         );
     }
-    if grid
-        .methods
-        .iter()
-        .any(|m| m == "motion-copy" || m == "slave-replay")
-    {
+    if grid.methods.iter().any(|m| {
+        matches!(
+            m.as_str(),
+            "motion-copy" | "motion-copy-scaled" | "slave-replay"
+        )
+    }) {
         // whose demonstration the baselines replay: the model the sweep's cache chose
         let model = sweep::driver_cache(grid)?.reference_model().to_path_buf();
         let same =
@@ -305,9 +306,10 @@ pub fn write(
     Ok(summary)
 }
 
-/// θ_s1 and τ_s1 traces at the frequency-study height for each method at a slow, the
-/// middle and the fastest in-range command (the paper's Figs. 14–17), re-run from their
-/// seeds (runs are deterministic).
+/// θ_s1 and τ_s1 traces at the frequency-study height for each method at the grid's
+/// slowest, the middle (1.22 Hz, the baselines' demonstration) and the fastest command,
+/// and the fastest extrapolation command at that height when the grid has one (the
+/// paper's Figs. 14–17), re-run from their seeds (runs are deterministic).
 fn traces(
     grid: &SweepGrid,
     device: &DeviceParams,
@@ -316,30 +318,37 @@ fn traces(
 ) -> anyhow::Result<String> {
     let base = sweep::base_scenario(grid)?;
     let cache = sweep::driver_cache(grid)?;
-    let (lo, hi) = summary.demo_range_hz;
-    let in_range: Vec<f64> = grid
-        .freqs_hz
-        .iter()
-        .copied()
-        .filter(|f| *f >= lo - 1e-9 && *f <= hi + 1e-9)
-        .collect();
-    let pick = |target: f64| {
-        in_range
-            .iter()
-            .copied()
-            .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()))
-    };
-    let mut freqs: Vec<f64> = [pick(lo), pick(1.22), pick(hi)]
-        .into_iter()
-        .flatten()
-        .collect();
+    let grid_freqs = || grid.freqs_hz.iter().copied();
+    let middle = grid_freqs().min_by(|a, b| (a - 1.22).abs().total_cmp(&(b - 1.22).abs()));
+    let mut freqs: Vec<(f64, bool)> = [
+        grid_freqs().reduce(f64::min),
+        middle,
+        grid_freqs().reduce(f64::max),
+    ]
+    .into_iter()
+    .flatten()
+    .map(|f| (f, false))
+    .collect();
     freqs.dedup();
+    if let Some(e) = grid
+        .extrapolation
+        .as_ref()
+        .filter(|e| grid.task == "erase" && e.height_cm == summary.freq_study_height_cm)
+    {
+        freqs.extend(
+            e.freqs_hz
+                .iter()
+                .copied()
+                .reduce(f64::max)
+                .map(|f| (f, true)),
+        );
+    }
     let mut md = String::from("\n## Traces\n\n");
     let height = (grid.task == "erase").then_some(summary.freq_study_height_cm);
     for m in &grid.methods {
         let mut th: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
         let mut tau: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-        for &f in &freqs {
+        for &(f, extrapolation) in &freqs {
             let spec = TrialSpec {
                 index: 0,
                 method: m.clone(),
@@ -347,7 +356,7 @@ fn traces(
                 freq_cmd_hz: f,
                 trial: 0,
                 seed: grid.seed,
-                extrapolation: false,
+                extrapolation,
             };
             let (_, log) = sweep::run_trial(grid, &base, device, &cache, &spec)?;
             // 4 s after the first 5 s (or the last 4 s of a shorter trial)

@@ -59,6 +59,32 @@ fn motion_copying_replays_the_demonstration_at_the_commanded_frequency() {
     assert_eq!(v["policy"], "slave-replay");
 }
 
+/// The paper's §IV-D: rescaled in time only, the demonstration's recorded velocities
+/// become a brake when played faster and a push when played slower, through the
+/// controller's D term — the stroke is too small to reach the red lines when fast and too
+/// large to stay on the paper when slow. Scaling the velocities with the time axis
+/// removes the fast failure, which shows the mechanism.
+#[test]
+fn motion_copying_is_too_small_when_fast_and_leaves_the_paper_when_slow() {
+    let at = |policy: &str, f: &str| erase(&["--policy", policy, "--height", "5.6", "--freq", f]);
+    let fast = at("motion-copy", "2.69");
+    assert_eq!(fast["success"], false, "{fast}");
+    assert_eq!(fast["left_work_area"], false, "{fast}");
+    let erased = fast["erased_fraction"].as_f64().expect("erased");
+    assert!(erased < 0.9, "fast motion copying erased {erased}");
+    let scaled = at("motion-copy-scaled", "2.69");
+    assert_eq!(scaled["policy"], "motion-copy-scaled");
+    let reach = |v: &serde_json::Value| v["theta1_amplitude_rad"].as_f64().expect("amplitude");
+    assert!(
+        reach(&scaled) > reach(&fast) + 0.03,
+        "scaled {scaled} against recorded velocities {fast}"
+    );
+    assert_eq!(scaled["success"], true, "{scaled}");
+    let slow = at("motion-copy", "0.49");
+    assert_eq!(slow["left_work_area"], true, "{slow}");
+    assert_eq!(slow["success"], false, "{slow}");
+}
+
 #[test]
 fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() {
     let dir = temp_dir("train");

@@ -72,7 +72,12 @@ pub struct Summary {
 /// that is neither a baseline nor the scripted stroke (a model directory).
 fn network_method<'a>(methods: impl Iterator<Item = &'a String>) -> Option<String> {
     let nets: Vec<&String> = methods
-        .filter(|m| !matches!(m.as_str(), "motion-copy" | "slave-replay" | "scripted"))
+        .filter(|m| {
+            !matches!(
+                m.as_str(),
+                "motion-copy" | "motion-copy-scaled" | "slave-replay" | "scripted"
+            )
+        })
         .collect();
     if nets.iter().any(|m| m.as_str() == "nn") {
         Some("nn".to_owned())
@@ -240,6 +245,14 @@ mod tests {
             Some("out/m/snapshots/epoch-01000")
         );
         assert_eq!(pick(&["out/a", "out/b"]), None);
-        assert_eq!(pick(&["motion-copy", "slave-replay", "scripted"]), None);
+        assert_eq!(
+            pick(&[
+                "motion-copy",
+                "motion-copy-scaled",
+                "slave-replay",
+                "scripted"
+            ]),
+            None
+        );
     }
 }

@@ -20,7 +20,8 @@ use crate::task::{self, DriverCache, PolicyChoice, ScriptParams, TaskReport};
 pub struct SweepGrid {
     /// `erase` or `slice`.
     pub task: String,
-    /// Methods: `nn`, `motion-copy`, `slave-replay`, `scripted` or a model directory.
+    /// Methods: `nn`, `motion-copy`, `motion-copy-scaled`, `slave-replay`, `scripted` or a
+    /// model directory.
     pub methods: Vec<String>,
     /// Frequency commands \[Hz\].
     pub freqs_hz: Vec<f64>,
@@ -70,7 +71,7 @@ impl SweepGrid {
             bail!("task = {:?}: expected \"erase\" or \"slice\"", self.task);
         }
         if self.methods.is_empty() {
-            bail!("methods is empty: expected at least one of nn, motion-copy, slave-replay, scripted");
+            bail!("methods is empty: expected at least one of nn, motion-copy, motion-copy-scaled, slave-replay, scripted");
         }
         for m in &self.methods {
             m.parse::<PolicyChoice>().context("methods")?;

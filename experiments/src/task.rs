@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
+use policies::baselines::{Replay, ReplaySource, Velocities};
 use policies::{Policy, ScriptedStroke};
 use serde::Serialize;
 use sim::{
@@ -33,9 +34,12 @@ pub enum PolicyChoice {
     /// The learned CNN-LSTM in this model directory.
     Nn(PathBuf),
     /// Motion copying: the 1.22 Hz, 5.6 cm demonstration's master, time-rescaled (of the
-    /// demonstrations the compared model learned from: [`DriverCache`]).
-    MotionCopy,
-    /// Slave replay: the same demonstration's slave responses, time-rescaled.
+    /// demonstrations the compared model learned from: [`DriverCache`]). `motion-copy`
+    /// keeps the recorded velocities' values, as the paper's rescaling of the data's time
+    /// axis does; `motion-copy-scaled` scales them with the time axis.
+    MotionCopy(Velocities),
+    /// Slave replay: the same demonstration's slave responses, time-rescaled (recorded
+    /// velocities, as `motion-copy`).
     SlaveReplay,
     /// [`ScriptedStroke`]: sine on joint 1, constant press; blind to the environment.
     Scripted,
@@ -46,14 +50,15 @@ impl std::str::FromStr for PolicyChoice {
     fn from_str(s: &str) -> anyhow::Result<Self> {
         match s {
             "nn" => Ok(Self::Nn(default_model_dir())),
-            "motion-copy" => Ok(Self::MotionCopy),
+            "motion-copy" => Ok(Self::MotionCopy(Velocities::Recorded)),
+            "motion-copy-scaled" => Ok(Self::MotionCopy(Velocities::Rescaled)),
             "slave-replay" => Ok(Self::SlaveReplay),
             "scripted" => Ok(Self::Scripted),
             path if Path::new(path).join(policies::model::CONFIG_FILE).is_file() => {
                 Ok(Self::Nn(PathBuf::from(path)))
             }
             other => bail!(
-                "{other}: unknown policy; expected nn (the shipped model), motion-copy, slave-replay, scripted, or a model directory (with {})",
+                "{other}: unknown policy; expected nn (the shipped model), motion-copy, motion-copy-scaled, slave-replay, scripted, or a model directory (with {})",
                 policies::model::CONFIG_FILE
             ),
         }
@@ -66,7 +71,8 @@ impl PolicyChoice {
         match self {
             Self::Nn(dir) if *dir == default_model_dir() => "nn".into(),
             Self::Nn(dir) => format!("nn:{}", dir.display()),
-            Self::MotionCopy => "motion-copy".into(),
+            Self::MotionCopy(Velocities::Recorded) => "motion-copy".into(),
+            Self::MotionCopy(Velocities::Rescaled) => "motion-copy-scaled".into(),
             Self::SlaveReplay => "slave-replay".into(),
             Self::Scripted => "scripted".into(),
         }
@@ -212,8 +218,7 @@ fn driver(
     freq_hz: f64,
     scripted: impl FnOnce() -> anyhow::Result<ScriptedStroke>,
 ) -> anyhow::Result<Box<dyn Policy>> {
-    use policies::baselines::{Replay, ReplaySource};
-    let replay = |source| -> anyhow::Result<Box<dyn Policy>> {
+    let replay = |source, velocities| -> anyhow::Result<Box<dyn Policy>> {
         let demo = cache.demo(device)?;
         let rec = match source {
             ReplaySource::Master => &demo.master,
@@ -222,6 +227,7 @@ fn driver(
         let r = Replay::new(
             rec,
             source,
+            velocities,
             1.0 / control::CONTROL_PERIOD_S,
             demo.label_freq_hz,
             freq_hz,
@@ -234,8 +240,8 @@ fn driver(
             policies::model::CnnLstmPolicy::load(dir)
                 .with_context(|| format!("loading the model in {}", dir.display()))?,
         )),
-        PolicyChoice::MotionCopy => replay(ReplaySource::Master),
-        PolicyChoice::SlaveReplay => replay(ReplaySource::Slave),
+        PolicyChoice::MotionCopy(velocities) => replay(ReplaySource::Master, *velocities),
+        PolicyChoice::SlaveReplay => replay(ReplaySource::Slave, Velocities::Recorded),
         PolicyChoice::Scripted => Ok(Box::new(scripted()?)),
     }
 }

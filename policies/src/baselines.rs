@@ -4,9 +4,13 @@
 //! recorded responses as the slave's commands; **slave replay** (conventional imitation)
 //! replays the slave's own recorded responses. Both play a demonstration recorded at
 //! `demo_freq_hz` at a target frequency by rescaling its time axis by
-//! `target / demo` (linear interpolation between the 1 kHz samples; velocities scale by
-//! the same factor, torques do not), and the trial loop holds each 20 ms command (a
-//! zero-order hold). When the rescaled clock runs past the recording, playback loops
+//! `target / demo` (linear interpolation between the 1 kHz samples), and the trial loop
+//! holds each 20 ms command (a zero-order hold). What happens to the recorded velocities
+//! is a [`Velocities`] choice: the paper rescales "the time axis of the data", which moves
+//! every recorded value in time and leaves it as it was ([`Velocities::Recorded`], the
+//! default), so the velocity command is the demonstration's speed whatever the target;
+//! [`Velocities::Rescaled`] multiplies them by the time factor, so the velocity command
+//! is the derivative of the angle command. Torques are never scaled. When the rescaled clock runs past the recording, playback loops
 //! over a whole number of cycles of its steady part, so the seam joins like phases.
 
 use control::JointState;
@@ -20,6 +24,16 @@ pub enum ReplaySource {
     Master,
     /// The slave's responses: `θ_cmd = θ_s`, `τ_cmd = τ_s` (conventional imitation).
     Slave,
+}
+
+/// What a replay at another frequency does with the recorded velocities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Velocities {
+    /// The recorded values, moved in time only (the paper's time-axis rescaling).
+    #[default]
+    Recorded,
+    /// Multiplied by `target / demo`, consistent with the rescaled angles.
+    Rescaled,
 }
 
 /// Why a recording cannot be replayed.
@@ -63,6 +77,8 @@ pub struct Replay {
     rate_hz: f64,
     /// Time scale: recording seconds per trial second.
     scale: f64,
+    /// Factor on the recorded velocities: `scale` or 1.
+    velocity_factor: f64,
     /// Start and length of the looped part of the recording \[s\].
     loop_start_s: f64,
     loop_len_s: f64,
@@ -71,10 +87,12 @@ pub struct Replay {
 
 impl Replay {
     /// Plays `recorded` (sampled at `rate_hz`, recorded at `demo_freq_hz`) at
-    /// `target_freq_hz`; loops from `steady_from_s` over whole cycles.
+    /// `target_freq_hz`, its velocities as `velocities` says; loops from `steady_from_s`
+    /// over whole cycles.
     pub fn new(
         recorded: &[JointState],
         source: ReplaySource,
+        velocities: Velocities,
         rate_hz: f64,
         demo_freq_hz: f64,
         target_freq_hz: f64,
@@ -116,6 +134,10 @@ impl Replay {
             states,
             rate_hz,
             scale: target_freq_hz / demo_freq_hz,
+            velocity_factor: match velocities {
+                Velocities::Recorded => 1.0,
+                Velocities::Rescaled => target_freq_hz / demo_freq_hz,
+            },
             loop_start_s: start,
             loop_len_s: cycles / demo_freq_hz,
             time_s: 0.0,
@@ -123,7 +145,7 @@ impl Replay {
     }
 
     /// The recorded state at recording time `s`, linearly interpolated, velocities
-    /// rescaled.
+    /// times `velocity_factor`.
     fn at(&self, mut s: f64) -> JointState {
         let end = self.loop_start_s + self.loop_len_s;
         if s > end {
@@ -139,7 +161,7 @@ impl Replay {
         let omega = lerp(&p.omega_rad_s, &q.omega_rad_s);
         JointState {
             theta_rad: lerp(&p.theta_rad, &q.theta_rad),
-            omega_rad_s: omega.map(|w| w * self.scale),
+            omega_rad_s: omega.map(|w| w * self.velocity_factor),
             torque_nm: lerp(&p.torque_nm, &q.torque_nm),
         }
     }
@@ -178,8 +200,16 @@ mod tests {
     #[test]
     fn rescaling_time_plays_the_recording_at_the_target_frequency() {
         let rec = sine(1.0, 1000.0, 10.0);
-        let mut fast =
-            Replay::new(&rec, ReplaySource::Master, 1000.0, 1.0, 2.0, 2.0).expect("replay");
+        let mut fast = Replay::new(
+            &rec,
+            ReplaySource::Master,
+            Velocities::Rescaled,
+            1000.0,
+            1.0,
+            2.0,
+            2.0,
+        )
+        .expect("replay");
         let obs = Observation {
             slave: JointState::default(),
             freq_cmd_hz: 2.0,
@@ -199,9 +229,49 @@ mod tests {
     }
 
     #[test]
+    fn the_papers_rescaling_moves_the_recorded_velocities_in_time_and_keeps_their_values() {
+        let rec = sine(1.0, 1000.0, 10.0);
+        let mut fast = Replay::new(
+            &rec,
+            ReplaySource::Master,
+            Velocities::Recorded,
+            1000.0,
+            1.0,
+            2.0,
+            2.0,
+        )
+        .expect("replay");
+        let obs = Observation {
+            slave: JointState::default(),
+            freq_cmd_hz: 2.0,
+        };
+        for k in 1..=500 {
+            let s = fast.step(&obs).expect("step");
+            let t = k as f64 * 0.02;
+            let (w_demo, w) = (std::f64::consts::TAU, std::f64::consts::TAU * 2.0);
+            assert!((s.theta_rad[0] - (w * t).sin()).abs() < 1e-3, "θ at {t} s");
+            // the demonstration's speed at the rescaled instant: half the derivative
+            assert!(
+                (s.omega_rad_s[0] - w_demo * (w * t).cos()).abs() < 1e-2,
+                "θ̇ at {t} s"
+            );
+        }
+        assert_eq!(Velocities::default(), Velocities::Recorded);
+    }
+
+    #[test]
     fn slave_replay_commands_the_slaves_own_force() {
         let rec = sine(1.0, 1000.0, 3.0);
-        let mut r = Replay::new(&rec, ReplaySource::Slave, 1000.0, 1.0, 1.0, 0.0).expect("replay");
+        let mut r = Replay::new(
+            &rec,
+            ReplaySource::Slave,
+            Velocities::Recorded,
+            1000.0,
+            1.0,
+            1.0,
+            0.0,
+        )
+        .expect("replay");
         let obs = Observation {
             slave: JointState::default(),
             freq_cmd_hz: 1.0,
@@ -213,8 +283,16 @@ mod tests {
     #[test]
     fn a_recording_without_a_whole_cycle_is_refused() {
         let rec = sine(1.0, 1000.0, 1.5);
-        let e =
-            Replay::new(&rec, ReplaySource::Master, 1000.0, 1.0, 1.0, 1.0).expect_err("too short");
+        let e = Replay::new(
+            &rec,
+            ReplaySource::Master,
+            Velocities::Recorded,
+            1000.0,
+            1.0,
+            1.0,
+            1.0,
+        )
+        .expect_err("too short");
         assert!(matches!(e, ReplayError::NoWholeCycle { .. }), "{e}");
         assert_eq!(
             e.to_string(),
@@ -225,14 +303,30 @@ mod tests {
     #[test]
     fn a_bad_recording_or_frequency_is_refused_with_its_values() {
         let rec = sine(1.0, 1000.0, 3.0);
-        let e = Replay::new(&rec[..1], ReplaySource::Master, 1000.0, 1.0, 1.0, 0.0)
-            .expect_err("one sample");
+        let e = Replay::new(
+            &rec[..1],
+            ReplaySource::Master,
+            Velocities::Recorded,
+            1000.0,
+            1.0,
+            1.0,
+            0.0,
+        )
+        .expect_err("one sample");
         assert_eq!(
             e.to_string(),
             "a replay needs at least two samples at a positive rate"
         );
-        let e = Replay::new(&rec, ReplaySource::Master, 1000.0, 1.5, -2.0, 0.0)
-            .expect_err("negative target");
+        let e = Replay::new(
+            &rec,
+            ReplaySource::Master,
+            Velocities::Recorded,
+            1000.0,
+            1.5,
+            -2.0,
+            0.0,
+        )
+        .expect_err("negative target");
         assert_eq!(
             e.to_string(),
             "replay frequencies must be positive (demonstration 1.5 Hz, target -2 Hz)"

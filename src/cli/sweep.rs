@@ -18,7 +18,7 @@ pub(super) struct SweepArgs {
     /// Trials per condition; overrides the grid (1 gives the reduced sweep CI runs).
     #[arg(long)]
     pub(super) trials: Option<usize>,
-    /// Methods, comma-separated (nn, motion-copy, slave-replay, scripted, or a model directory); override the grid.
+    /// Methods, comma-separated (nn, motion-copy, motion-copy-scaled, slave-replay, scripted, or a model directory); override the grid.
     #[arg(long, value_delimiter = ',')]
     pub(super) methods: Option<Vec<String>>,
     /// Perturb the simulated world: factors NAME=F, comma-separated, on eraser-friction,

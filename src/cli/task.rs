@@ -23,7 +23,8 @@ pub(super) struct TaskArgs {
     duration_s: Option<f64>,
     /// What replaces the master: `nn` (the shipped model), a model directory,
     /// `motion-copy` or `slave-replay` (the shipped model's 1.22 Hz, 5.6 cm demonstration
-    /// time-rescaled),
+    /// time-rescaled, the recorded values moved in time as the paper does),
+    /// `motion-copy-scaled` (the same with its velocities scaled by the time factor),
     /// or `scripted` (a blind sine stroke with a constant press).
     #[arg(long, default_value = "nn")]
     policy: String,

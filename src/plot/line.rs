@@ -11,6 +11,8 @@ use super::axes::{nice_step, LinearAxis};
 
 /// The paper's red reference lines.
 const LEVEL_COLOR: RGBColor = RGBColor(200, 0, 0);
+/// The palette's red, which a plot with reference levels leaves to them.
+const RED_IN_PALETTE: usize = 3;
 /// Vertical markers.
 const MARK_COLOR: RGBColor = RGBColor(90, 90, 90);
 use super::figure::{save_figure, with_title, y_label_area_width, Figure};
@@ -308,7 +310,14 @@ impl Figure for LineFigure<'_> {
                     .map(|p| Circle::new(*p, 3, color.mix(0.6).filled())),
             )?;
         }
-        for (series, color) in self.series.iter().zip(PALETTE.iter().cycle()) {
+        // the red reference lines keep their colour to themselves: skip the palette's red
+        let series_colors = PALETTE
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| self.levels.is_empty() || *i != RED_IN_PALETTE)
+            .map(|(_, c)| c)
+            .cycle();
+        for (series, color) in self.series.iter().zip(series_colors) {
             let style = color.stroke_width(2);
             let anno = chart.draw_series(LineSeries::new(series.xy.iter().copied(), style))?;
             if !series.label.is_empty() {

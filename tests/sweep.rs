@@ -86,8 +86,24 @@ fn the_reduced_sweep_shows_the_papers_findings_repeats_exactly_and_merges_from_s
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    // shards run separately and merged give the same results, byte for byte
     let csv = std::fs::read_to_string(out.join("results.csv")).expect("csv");
+    // above the demonstrations motion copying's braked stroke no longer reaches the red
+    // lines (the paper: "within a high-speed range, the amplitude … was too small"), and
+    // it stays on the paper doing so
+    let header: Vec<&str> = csv.lines().next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).expect(name);
+    let fast: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[col("method")] == "motion-copy" && r[col("extrapolation")] == "true")
+        .collect();
+    assert_eq!(fast.len(), 4);
+    for r in &fast {
+        assert_eq!(r[col("success")], "false", "{r:?}");
+        assert_eq!(r[col("left_work_area")], "false", "{r:?}");
+    }
+    // shards run separately and merged give the same results, byte for byte
     let shards: Vec<String> = (1..=2)
         .map(|k| {
             let d = dir.join(format!("shard{k}"));

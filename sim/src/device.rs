@@ -37,6 +37,23 @@ pub struct MotorParams {
     pub rotor_inertia_kg_m2: [f64; 3],
     /// Delay from torque command to torque at the joint [1 ms ticks].
     pub actuation_delay_ticks: usize,
+    /// The drive's thermal protection, when modelled: `None` holds the torque limit at
+    /// all times.
+    pub thermal: Option<ThermalLimit>,
+}
+
+/// An I²t fold-back, as servo drives protect their motors' windings: the drive tracks
+/// the squared torque through a first-order lag `h ← h + Δt/T·(τ² − h)` (the winding's
+/// heating) and allows the peak torque (`torque_limit_nm`) while `h` is below the
+/// continuous rating's square, the continuous rating above it. A brief effort may reach
+/// the peak; a sustained one is held to the continuous torque's RMS.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalLimit {
+    /// Torque the drive allows indefinitely, per joint [N·m] (≤ the peak).
+    pub continuous_torque_nm: [f64; 3],
+    /// Time constant `T` of the heating lag [s].
+    pub time_constant_s: f64,
 }
 
 /// Joint friction `τ_f = −(F_c·tanh(θ̇/v_s) + b·θ̇)` per joint.
@@ -89,6 +106,8 @@ struct SimulationFile {
 struct DriveParams {
     rotor_inertia_kg_m2: [f64; 3],
     actuation_delay_ticks: usize,
+    #[serde(default)]
+    thermal: Option<ThermalLimit>,
 }
 
 /// A device file's error as the simulation reports it (the same messages).
@@ -133,6 +152,7 @@ impl DeviceParams {
                 torque_limit_nm: spec.motor.torque_limit_nm,
                 rotor_inertia_kg_m2: file.motor.rotor_inertia_kg_m2,
                 actuation_delay_ticks: file.motor.actuation_delay_ticks,
+                thermal: file.motor.thermal,
             },
             friction: file.friction,
             encoder: spec.encoder,
@@ -186,6 +206,23 @@ impl DeviceParams {
             |x| (0.0..0.1).contains(&x),
             "0 ≤ J < 0.1 kg·m²",
         )?;
+        if let Some(t) = &m.thermal {
+            for (j, c) in t.continuous_torque_nm.iter().enumerate() {
+                if !(*c > 0.0 && *c <= m.torque_limit_nm[j]) {
+                    return Err(SimError::OutOfRange {
+                        name: "motor.thermal.continuous_torque_nm",
+                        value: crate::limits::Shown(*c).to_string(),
+                        expected: "0 < τ_c ≤ the joint's torque_limit_nm (the peak)",
+                    });
+                }
+            }
+            each(
+                "motor.thermal.time_constant_s",
+                &[t.time_constant_s],
+                |x| x > 0.0 && x <= 3600.0,
+                "0 < T ≤ 3600 s",
+            )?;
+        }
         if m.actuation_delay_ticks > 100 {
             return Err(SimError::OutOfRange {
                 name: "motor.actuation_delay_ticks",
@@ -322,6 +359,25 @@ mod tests {
         let err = load_error(&device);
         assert!(
             err.contains("touch-sim.toml") && err.contains("torque_limit_nm"),
+            "{err}"
+        );
+
+        // the optional thermal limit: read when present, its rating at most the peak
+        let thermal = "actuation_delay_ticks = 2\n\n[motor.thermal]\n\
+                       continuous_torque_nm = [0.18, 0.35, 0.20]\ntime_constant_s = 3.0";
+        let device = copy_of_shipped(&dir);
+        rewrite(&sim, "actuation_delay_ticks = 2", thermal);
+        let t = DeviceParams::load(&device).expect("thermal").motor.thermal;
+        assert_eq!(t.map(|t| t.time_constant_s), Some(3.0));
+        let device = copy_of_shipped(&dir);
+        rewrite(
+            &sim,
+            "actuation_delay_ticks = 2",
+            &thermal.replace("[0.18, 0.35", "[0.25, 0.35"),
+        );
+        let err = load_error(&device);
+        assert!(
+            err.contains("motor.thermal.continuous_torque_nm") && err.contains("0.25"),
             "{err}"
         );
         std::fs::remove_dir_all(&dir).ok();

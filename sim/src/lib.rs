@@ -32,6 +32,7 @@ pub use access::{ArmPose, Simulated};
 pub use arm::TouchArm;
 pub use device::{
     DeviceParams, EncoderParams, FrictionParams, LayoutParams, MotorParams, PhysicsParams,
+    ThermalLimit,
 };
 pub use environment::{Environment, PenaltyContact, StribeckFriction, ToolState};
 pub use eraser::{

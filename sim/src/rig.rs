@@ -41,6 +41,8 @@ pub struct SimRig<E = ()> {
     encoder_phase_rad: Pair<[f64; NUM_JOINTS]>,
     hand_force_n: [f64; 3],
     applied_torque_nm: Pair<[f64; NUM_JOINTS]>,
+    /// The drives' heating state `h` [N²·m²] (the thermal limit's; zero when unmodelled).
+    heat_nm2: Pair<[f64; NUM_JOINTS]>,
     tool_collider: Option<ColliderHandle>,
     tick: u64,
     /// Every body of the master's URDF (for [`SimRig::without_master`]).
@@ -158,6 +160,7 @@ impl SimRig {
             device,
             hand_force_n: [0.0; 3],
             applied_torque_nm: Pair::default(),
+            heat_nm2: Pair::default(),
             tool_collider: None,
             tick: 0,
             master_bodies,
@@ -185,6 +188,7 @@ impl SimRig {
             encoder_phase_rad: self.encoder_phase_rad,
             hand_force_n: self.hand_force_n,
             applied_torque_nm: self.applied_torque_nm,
+            heat_nm2: self.heat_nm2,
             tool_collider: self.tool_collider,
             tick: self.tick,
             master_bodies: self.master_bodies,
@@ -407,15 +411,41 @@ impl<E: Environment> Rig for SimRig<E> {
     }
 
     fn apply_torques(&mut self, torque_nm: &Pair<[f64; 3]>) -> Result<(), Self::Error> {
-        let limit = self.device.motor.torque_limit_nm;
-        let saturate = |t: [f64; 3]| std::array::from_fn(|j| t[j].clamp(-limit[j], limit[j]));
-        let delayed = |line: &mut VecDeque<[f64; 3]>, t: [f64; 3]| {
-            line.push_back(saturate(t));
-            line.pop_front().unwrap_or([0.0; 3])
+        let motor = &self.device.motor;
+        let peak = motor.torque_limit_nm;
+        let thermal = motor.thermal.as_ref();
+        // the drive's limit now: the peak, or the continuous rating once the winding is hot
+        let limit = |heat: &[f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|j| match thermal {
+                Some(t) if heat[j] >= t.continuous_torque_nm[j].powi(2) => {
+                    t.continuous_torque_nm[j]
+                }
+                _ => peak[j],
+            })
+        };
+        let delayed = |line: &mut VecDeque<[f64; 3]>, t: [f64; 3], heat: &mut [f64; 3]| {
+            let lim = limit(heat);
+            line.push_back(std::array::from_fn(|j| t[j].clamp(-lim[j], lim[j])));
+            let applied = line.pop_front().unwrap_or([0.0; 3]);
+            if let Some(t) = thermal {
+                let a = control::CONTROL_PERIOD_S / t.time_constant_s;
+                for j in 0..NUM_JOINTS {
+                    heat[j] += a * (applied[j] * applied[j] - heat[j]);
+                }
+            }
+            applied
         };
         self.applied_torque_nm = Pair {
-            master: delayed(&mut self.delay_line.master, torque_nm.master),
-            slave: delayed(&mut self.delay_line.slave, torque_nm.slave),
+            master: delayed(
+                &mut self.delay_line.master,
+                torque_nm.master,
+                &mut self.heat_nm2.master,
+            ),
+            slave: delayed(
+                &mut self.delay_line.slave,
+                torque_nm.slave,
+                &mut self.heat_nm2.slave,
+            ),
         };
         if self.absent_master.is_some() {
             // torques sent to an absent arm go nowhere

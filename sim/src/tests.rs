@@ -291,3 +291,55 @@ fn without_the_master_the_slave_moves_bit_for_bit_the_same_and_the_master_stands
         "the master is drawn where it stood"
     );
 }
+
+/// The drive's I²t fold-back, when the simulation file models it: a brief effort gets
+/// the peak torque, a sustained one falls back to the continuous rating once the
+/// winding's heating reaches its square, and the rating then holds the RMS; without it
+/// the peak holds at all times.
+#[test]
+fn a_sustained_torque_folds_back_to_the_continuous_rating_and_a_brief_one_gets_the_peak() {
+    let mut device = crate::DeviceParams::shipped().expect("device");
+    device.motor.torque_limit_nm = [0.78, 0.35, 0.20];
+    device.motor.thermal = Some(crate::ThermalLimit {
+        continuous_torque_nm: [0.18, 0.35, 0.20],
+        time_constant_s: 3.0,
+    });
+    device.validate().expect("valid");
+    let pose = Pair {
+        master: [0.0, 0.2, 0.8],
+        slave: [0.0, 0.2, 0.8],
+    };
+    let mut rig = SimRig::new(device.clone(), pose, 1).expect("rig");
+    let push = Pair {
+        master: [0.0; 3],
+        slave: [1.0, 0.0, 0.0],
+    };
+    let mut applied = Vec::new();
+    for _ in 0..3000 {
+        rig.apply_torques(&push).expect("step");
+        applied.push(rig.applied_torque_nm().slave[0]);
+    }
+    // after the transport delay, the peak, until h = τ_c²: 0.78² (1 − e^(−t/3 s)) = 0.18²
+    // at t = 3 s · ln(1 / (1 − (0.18/0.78)²)) = 0.164 s
+    let delay = device.motor.actuation_delay_ticks;
+    assert_eq!(applied[delay + 10], 0.78);
+    let first_fold = applied
+        .iter()
+        .position(|t| *t < 0.78 && *t > 0.0)
+        .expect("folds back");
+    assert!(
+        (160..175).contains(&first_fold),
+        "folded back at tick {first_fold}"
+    );
+    // from then on the RMS is the continuous rating's (the limit chatters about it)
+    let tail = &applied[1000..];
+    let rms = (tail.iter().map(|t| t * t).sum::<f64>() / tail.len() as f64).sqrt();
+    assert!((rms - 0.18).abs() < 0.01, "RMS {rms} N·m");
+    // without the model the limit is the peak throughout
+    device.motor.thermal = None;
+    let mut rig = SimRig::new(device, pose, 1).expect("rig");
+    for _ in 0..1000 {
+        rig.apply_torques(&push).expect("step");
+    }
+    assert_eq!(rig.applied_torque_nm().slave[0], 0.78);
+}

@@ -197,66 +197,42 @@ mod tests {
             .collect()
     }
 
+    /// A 1 Hz recording played at 2 Hz: the angles follow the rescaled clock; the
+    /// velocities are the recording's at the rescaled instant (the paper's rescaling of
+    /// the data's time axis) or the rescaled angle's derivative, twice as large.
     #[test]
     fn rescaling_time_plays_the_recording_at_the_target_frequency() {
         let rec = sine(1.0, 1000.0, 10.0);
-        let mut fast = Replay::new(
-            &rec,
-            ReplaySource::Master,
-            Velocities::Rescaled,
-            1000.0,
-            1.0,
-            2.0,
-            2.0,
-        )
-        .expect("replay");
         let obs = Observation {
             slave: JointState::default(),
             freq_cmd_hz: 2.0,
         };
-        // 30 s of commands: past the recording's end, so the loop is exercised too
-        for k in 1..=1500 {
-            let s = fast.step(&obs).expect("step");
-            let t = k as f64 * 0.02;
-            let w = std::f64::consts::TAU * 2.0;
-            assert!((s.theta_rad[0] - (w * t).sin()).abs() < 1e-3, "θ at {t} s");
-            assert!(
-                (s.omega_rad_s[0] - w * (w * t).cos()).abs() < 2e-2,
-                "θ̇ at {t} s"
-            );
-            assert_eq!(s.torque_nm, [0.1, 0.2, 0.3]);
-        }
-    }
-
-    #[test]
-    fn the_papers_rescaling_moves_the_recorded_velocities_in_time_and_keeps_their_values() {
-        let rec = sine(1.0, 1000.0, 10.0);
-        let mut fast = Replay::new(
-            &rec,
-            ReplaySource::Master,
-            Velocities::Recorded,
-            1000.0,
-            1.0,
-            2.0,
-            2.0,
-        )
-        .expect("replay");
-        let obs = Observation {
-            slave: JointState::default(),
-            freq_cmd_hz: 2.0,
-        };
-        for k in 1..=500 {
-            let s = fast.step(&obs).expect("step");
-            let t = k as f64 * 0.02;
-            let (w_demo, w) = (std::f64::consts::TAU, std::f64::consts::TAU * 2.0);
-            assert!((s.theta_rad[0] - (w * t).sin()).abs() < 1e-3, "θ at {t} s");
-            // the demonstration's speed at the rescaled instant: half the derivative
-            assert!(
-                (s.omega_rad_s[0] - w_demo * (w * t).cos()).abs() < 1e-2,
-                "θ̇ at {t} s"
-            );
-        }
         assert_eq!(Velocities::default(), Velocities::Recorded);
+        for (velocities, factor) in [(Velocities::Recorded, 1.0), (Velocities::Rescaled, 2.0)] {
+            let mut fast = Replay::new(
+                &rec,
+                ReplaySource::Master,
+                velocities,
+                1000.0,
+                1.0,
+                2.0,
+                2.0,
+            )
+            .expect("replay");
+            // 30 s of commands: past the recording's end, so the loop is exercised too
+            for k in 1..=1500 {
+                let s = fast.step(&obs).expect("step");
+                let t = k as f64 * 0.02;
+                let w = std::f64::consts::TAU * 2.0;
+                let w_demo = std::f64::consts::TAU;
+                assert!((s.theta_rad[0] - (w * t).sin()).abs() < 1e-3, "θ at {t} s");
+                assert!(
+                    (s.omega_rad_s[0] - factor * w_demo * (w * t).cos()).abs() < 2e-2,
+                    "{velocities:?}: θ̇ at {t} s"
+                );
+                assert_eq!(s.torque_nm, [0.1, 0.2, 0.3]);
+            }
+        }
     }
 
     #[test]

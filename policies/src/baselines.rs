@@ -10,8 +10,9 @@
 //! every recorded value in time and leaves it as it was ([`Velocities::Recorded`], the
 //! default), so the velocity command is the demonstration's speed whatever the target;
 //! [`Velocities::Rescaled`] multiplies them by the time factor, so the velocity command
-//! is the derivative of the angle command. Torques are never scaled. When the rescaled clock runs past the recording, playback loops
-//! over a whole number of cycles of its steady part, so the seam joins like phases.
+//! is the derivative of the angle command. Torques are never scaled. When the rescaled
+//! clock runs past the recording, playback loops over a whole number of cycles of its
+//! steady part, so the seam joins like phases.
 
 use control::JointState;
 

@@ -36,11 +36,29 @@ impl Bilateral {
     /// One 1 ms tick: senses both arms, applies eq. (3), returns the responses and the
     /// motor torques [N·m] to apply.
     pub fn tick(&mut self, theta_rad: &Pair<[f64; 3]>) -> (Pair<JointState>, Pair<[f64; 3]>) {
+        self.tick_with_offset(theta_rad, None)
+    }
+
+    /// [`Bilateral::tick`] with the slave's position command displaced by
+    /// `slave_offset_rad` and the master's by its negative, so the pair settles with the
+    /// slave that far from the master (a perturbation of a demonstration; `None` is eq. (3)
+    /// exactly).
+    pub fn tick_with_offset(
+        &mut self,
+        theta_rad: &Pair<[f64; 3]>,
+        slave_offset_rad: Option<&[f64; 3]>,
+    ) -> (Pair<JointState>, Pair<[f64; 3]>) {
         let response = Pair {
             master: self.master.sense(theta_rad.master),
             slave: self.slave.sense(theta_rad.slave),
         };
-        let command = bilateral_commands(&response);
+        let mut command = bilateral_commands(&response);
+        if let Some(offset) = slave_offset_rad {
+            for (j, d) in offset.iter().enumerate() {
+                command.slave.theta_rad[j] += d;
+                command.master.theta_rad[j] -= d;
+            }
+        }
         let torque = Pair {
             master: self.master.control(&response.master, &command.master),
             slave: self.slave.control(&response.slave, &command.slave),
@@ -74,5 +92,41 @@ mod tests {
         assert_eq!(c.slave.torque_nm, [-0.01, -0.02, -0.03]);
         assert_eq!(c.master.theta_rad, s.theta_rad);
         assert_eq!(c.master.torque_nm, [0.1, -0.0, -0.2]);
+    }
+
+    #[test]
+    fn an_offset_displaces_the_position_commands_oppositely_and_none_is_eq_3() {
+        let params = ControllerParams::paper([0.18, 0.35, 0.2]);
+        let theta = Pair {
+            master: [0.10, 0.20, 0.30],
+            slave: [0.11, 0.19, 0.32],
+        };
+        let (mut plain, mut none, mut offset) = (
+            Bilateral::new(params),
+            Bilateral::new(params),
+            Bilateral::new(params),
+        );
+        let d = [0.0, 0.01, -0.02];
+        for tick in 0..3 {
+            let a = plain.tick(&theta);
+            let b = none.tick_with_offset(&theta, None);
+            let c = offset.tick_with_offset(&theta, Some(&d));
+            assert_eq!(a, b);
+            // the same sensing at first (later the observers see the other torques), other
+            // torques: on joints 2 and 3 only, in opposite senses
+            if tick == 0 {
+                assert_eq!(a.0, c.0);
+            }
+            assert_eq!(a.1.slave[0], c.1.slave[0]);
+            assert_eq!(a.1.master[0], c.1.master[0]);
+            assert!(
+                c.1.slave[1] > a.1.slave[1] && c.1.master[1] < a.1.master[1],
+                "{a:?} {c:?}"
+            );
+            assert!(
+                c.1.slave[2] < a.1.slave[2] && c.1.master[2] > a.1.master[2],
+                "{a:?} {c:?}"
+            );
+        }
     }
 }

@@ -258,6 +258,7 @@ pub fn demonstrate(
     device: &DeviceParams,
     erase: &EraseParams,
     operator: &OperatorParams,
+    slave_offset: Option<&sim::SlaveOffsetParams>,
     spec: EpisodeSpec,
     observer: &mut impl DemoObserver<SimRig<Eraser>, SimulatedOperator>,
 ) -> anyhow::Result<(Episode, EpisodeEntry)> {
@@ -272,6 +273,9 @@ pub fn demonstrate(
     ));
     observer.on_start(&rig)?;
     let mut lp = BilateralLoop::new(rig);
+    if let Some(p) = slave_offset {
+        lp = lp.with_slave_offset(sim::SlaveOffset::new(*p, spec.seed));
+    }
     let ticks = (spec.duration_s / control::CONTROL_PERIOD_S).round() as usize;
     let ep = record_episode(&mut lp, &mut person, ticks, observer)?;
     let theta_s1 = ep.column("slave_theta1_rad").unwrap_or(&[]);
@@ -379,15 +383,22 @@ where
             scope.spawn(move || loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(spec) = specs.get(i) else { break };
-                let r = demonstrate(device, erase, &plan.operator, *spec, &mut observer(spec))
-                    .with_context(|| {
-                        format!(
-                            "episode {} ({} Hz, {} cm)",
-                            spec.index,
-                            spec.freq_hz,
-                            100.0 * spec.height_m
-                        )
-                    });
+                let r = demonstrate(
+                    device,
+                    erase,
+                    &plan.operator,
+                    plan.slave_offset.as_ref(),
+                    *spec,
+                    &mut observer(spec),
+                )
+                .with_context(|| {
+                    format!(
+                        "episode {} ({} Hz, {} cm)",
+                        spec.index,
+                        spec.freq_hz,
+                        100.0 * spec.height_m
+                    )
+                });
                 if tx.send(r).is_err() {
                     break;
                 }
@@ -430,6 +441,16 @@ mod tests {
         seed: u64,
         duration_s: f64,
     ) -> (Episode, EpisodeEntry, DeviceParams, EraseParams) {
+        demo_with_offset(tweak, None, seed, duration_s)
+    }
+
+    /// [`demo`] with DART's slave offset.
+    fn demo_with_offset(
+        tweak: impl FnOnce(&mut OperatorParams),
+        slave_offset: Option<&sim::SlaveOffsetParams>,
+        seed: u64,
+        duration_s: f64,
+    ) -> (Episode, EpisodeEntry, DeviceParams, EraseParams) {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let plan = CollectPlan::load(&root.join("scenarios/collect.toml")).expect("plan");
         let device = DeviceParams::load(&root.join("assets/touch.toml")).expect("device");
@@ -447,6 +468,7 @@ mod tests {
             &device,
             &erase,
             &operator,
+            slave_offset,
             spec,
             &mut crate::observe::Unobserved,
         )
@@ -516,5 +538,42 @@ mod tests {
             wandering > 1.5 * steady,
             "θ2 spread {wandering:.4} rad with a 3 mm aim drift vs {steady:.4} rad without"
         );
+    }
+
+    #[test]
+    fn a_slave_offset_displaces_the_slave_from_the_master_and_the_person_still_erases() {
+        let offset = sim::SlaveOffsetParams {
+            sd_rad: [0.0, 0.05, 0.05],
+            time_constant_s: 2.0,
+        };
+        // the spread of θs − θm on joints 2 and 3 after the first 3 s, and success
+        let gap = |slave_offset: Option<&sim::SlaveOffsetParams>| {
+            let (ep, entry, ..) = demo_with_offset(|_| {}, slave_offset, 5, 12.0);
+            let sd = |j: usize| {
+                let col =
+                    |arm: &str| &ep.column(&format!("{arm}_theta{j}_rad")).expect("θ")[3000..];
+                let d: Vec<f64> = col("slave")
+                    .iter()
+                    .zip(col("master"))
+                    .map(|(s, m)| s - m)
+                    .collect();
+                let mean = d.iter().sum::<f64>() / d.len() as f64;
+                (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
+            };
+            ([sd(2), sd(3)], entry.extra["success"] == true)
+        };
+        let (plain, ok_plain) = gap(None);
+        let (dart, ok_dart) = gap(Some(&offset));
+        assert!(ok_plain && ok_dart, "both demonstrations erase the line");
+        for j in 0..2 {
+            // the slave sits off the master by about the offset (the controller's own gap
+            // without it is a few mrad)
+            assert!(plain[j] < 0.01, "joint {}: {plain:?}", j + 2);
+            assert!(
+                dart[j] > 0.01 && dart[j] > 3.0 * plain[j],
+                "joint {}: {dart:?} vs {plain:?}",
+                j + 2
+            );
+        }
     }
 }

@@ -115,8 +115,14 @@ where
         seed,
         duration_s: plan.duration_s,
     };
-    let (demo, entry) =
-        collect::demonstrate(device, &erase, &plan.operator, spec, &mut observer("demo/"))?;
+    let (demo, entry) = collect::demonstrate(
+        device,
+        &erase,
+        &plan.operator,
+        plan.slave_offset.as_ref(),
+        spec,
+        &mut observer("demo/"),
+    )?;
     let mut params = erase.clone();
     params.paper_height_m = height_m;
     // the replays run on a fresh rig with another seed (another power-on: the encoders'

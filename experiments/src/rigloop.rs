@@ -113,6 +113,7 @@ pub struct BilateralLoop<R> {
     pub rig: R,
     controller: control::Bilateral,
     clock: Clock,
+    slave_offset: Option<sim::SlaveOffset>,
 }
 
 impl<R: Rig> BilateralLoop<R> {
@@ -123,13 +124,22 @@ impl<R: Rig> BilateralLoop<R> {
             rig,
             controller: control::Bilateral::new(params),
             clock: Clock::default(),
+            slave_offset: None,
         }
+    }
+
+    /// Displaces the slave's position command by `offset`'s process from the next tick
+    /// on (DART's perturbation of a demonstration, [`sim::SlaveOffsetParams`]).
+    pub fn with_slave_offset(mut self, offset: sim::SlaveOffset) -> Self {
+        self.slave_offset = Some(offset);
+        self
     }
 
     /// One 1 ms tick of eq. (3).
     pub fn tick(&mut self) -> Result<Tick, R::Error> {
         let angles = self.rig.read_angles()?;
-        let (response, torque_nm) = self.controller.tick(&angles);
+        let offset = self.slave_offset.as_mut().map(sim::SlaveOffset::step);
+        let (response, torque_nm) = self.controller.tick_with_offset(&angles, offset.as_ref());
         self.rig.apply_torques(&torque_nm)?;
         Ok(self.clock.advance(response, torque_nm))
     }

@@ -150,6 +150,7 @@ pub fn baseline_demo(device: &DeviceParams, model: &Path) -> anyhow::Result<Demo
         device,
         &erase,
         &plan.operator,
+        plan.slave_offset.as_ref(),
         spec,
         &mut crate::observe::Unobserved,
     )?;

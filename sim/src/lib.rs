@@ -39,7 +39,7 @@ pub use eraser::{
     ArmReach, EraseMetrics, EraseParams, Eraser, LineParams, WearParams, WorkingAreaParams,
 };
 pub use error::{EnvironmentError, SimError, UrdfError};
-pub use operator::{Operator, OperatorParams, PerceivedProgress};
+pub use operator::{Operator, OperatorParams, PerceivedProgress, SlaveOffset, SlaveOffsetParams};
 pub use perturb::Perturbation;
 pub use rig::{SimRig, Wall};
 pub use scenario::{CollectPlan, Scenario, MAX_FREQ_HZ, PAPER_HEIGHT_RANGE_M};

@@ -331,6 +331,56 @@ impl Operator {
     }
 }
 
+/// DART's perturbation of a bilateral demonstration (plan section `[slave_offset]`, off
+/// by default): the experimenter adds a slowly wandering offset to the slave's position
+/// command (the master's command gets its negative, so the pair settles with the slave
+/// displaced by it and the person's hand feels nothing of it). The slave then executes the
+/// person's motion with an error the person sees and corrects, and the recording pairs
+/// the displaced slave with the person's correcting master: demonstrations that visit,
+/// and leave, the states a learner's own error reaches (Laskey et al. 2017, "DART: Noise
+/// Injection for Robust Imitation Learning", inject noise into the supervisor's executed
+/// action while recording the intended one).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlaveOffsetParams {
+    /// Stationary standard deviation of the offset, per joint \[rad\].
+    pub sd_rad: [f64; 3],
+    /// Correlation time of the offset (an Ornstein–Uhlenbeck process) \[s\].
+    pub time_constant_s: f64,
+}
+
+/// The offset process of [`SlaveOffsetParams`], one step per control period, starting
+/// from zero.
+#[derive(Debug, Clone)]
+pub struct SlaveOffset {
+    decay: f64,
+    kick_rad: [f64; 3],
+    rng: ChaCha8Rng,
+    offset_rad: [f64; 3],
+}
+
+impl SlaveOffset {
+    /// The process for one demonstration, drawn from its own seed.
+    pub fn new(params: SlaveOffsetParams, seed: u64) -> Self {
+        let decay = (-control::CONTROL_PERIOD_S / params.time_constant_s).exp();
+        let scale = (1.0 - decay * decay).sqrt();
+        Self {
+            decay,
+            kick_rad: params.sd_rad.map(|sd| sd * scale),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x6461_7274),
+            offset_rad: [0.0; 3],
+        }
+    }
+
+    /// Advances one control period and returns the offset \[rad\].
+    pub fn step(&mut self) -> [f64; 3] {
+        for (x, kick) in self.offset_rad.iter_mut().zip(self.kick_rad) {
+            *x = self.decay * *x + kick * gaussian(&mut self.rng);
+        }
+        self.offset_rad
+    }
+}
+
 /// Wraps an angle to (−π, π].
 fn wrap(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
@@ -342,4 +392,50 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.gen_range(f64::EPSILON..1.0);
     let u2: f64 = rng.gen_range(0.0..1.0);
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slave_offset_starts_at_zero_wanders_with_its_spread_and_repeats_for_a_seed() {
+        let params = SlaveOffsetParams {
+            sd_rad: [0.0, 0.05, 0.02],
+            time_constant_s: 0.5,
+        };
+        let run = |seed| {
+            let mut p = SlaveOffset::new(params, seed);
+            (0..200_000).map(|_| p.step()).collect::<Vec<_>>()
+        };
+        let a = run(3);
+        assert_eq!(a, run(3));
+        assert_ne!(a, run(4));
+        // the first step is one kick from zero: far below the stationary spread
+        assert!(a[0][1].abs() < 0.01, "{:?}", a[0]);
+        // 400 correlation times: the spread within 10 % of the asked one, per joint
+        for (j, &sd) in params.sd_rad.iter().enumerate() {
+            let x: Vec<f64> = a[20_000..].iter().map(|o| o[j]).collect();
+            let mean = x.iter().sum::<f64>() / x.len() as f64;
+            let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64;
+            if sd == 0.0 {
+                assert!(x.iter().all(|&v| v == 0.0), "joint {j}");
+            } else {
+                assert!(
+                    (var.sqrt() / sd - 1.0).abs() < 0.1,
+                    "joint {j}: {} vs {sd}",
+                    var.sqrt()
+                );
+                assert!(mean.abs() < 0.2 * sd, "joint {j}: mean {mean}");
+            }
+        }
+        // correlated over its time constant: the lag-T autocorrelation near e⁻¹
+        let x: Vec<f64> = a[20_000..].iter().map(|o| o[1]).collect();
+        let lag = 500;
+        let c = |k: usize| {
+            x.iter().zip(&x[k..]).map(|(u, v)| u * v).sum::<f64>() / (x.len() - k) as f64
+        };
+        let rho = c(lag) / c(0);
+        assert!((rho - (-1.0f64).exp()).abs() < 0.1, "autocorrelation {rho}");
+    }
 }

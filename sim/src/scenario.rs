@@ -508,6 +508,10 @@ pub struct CollectPlan {
     pub seed: u64,
     /// The simulated demonstrator.
     pub operator: crate::OperatorParams,
+    /// DART's offset of the slave's command during the demonstrations (off when absent,
+    /// and then left out of a written plan, so older manifests are reproduced).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slave_offset: Option<crate::SlaveOffsetParams>,
     /// The erasing environment, read from `base`.
     #[serde(skip)]
     pub erase: Option<EraseParams>,
@@ -688,7 +692,24 @@ impl CollectPlan {
             o.target_turn_margin_rad,
             (0.0..=0.3).contains(&o.target_turn_margin_rad),
             "0–0.3 rad",
-        )
+        )?;
+        if let Some(d) = &self.slave_offset {
+            for &sd in &d.sd_rad {
+                check(
+                    "slave_offset.sd_rad",
+                    sd,
+                    (0.0..=0.2).contains(&sd),
+                    "0–0.2 rad per joint",
+                )?;
+            }
+            check(
+                "slave_offset.time_constant_s",
+                d.time_constant_s,
+                d.time_constant_s > 0.0 && d.time_constant_s <= 60.0,
+                "0 < T ≤ 60 s",
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -782,5 +803,60 @@ mod tests {
         // a plan on a scenario that is not a plan inherits nothing, and says so
         let e = variant_error("not-a-plan", "slice.toml", "");
         assert!(e.contains("gives every key"), "{e}");
+    }
+
+    #[test]
+    fn the_slave_offset_is_off_unless_a_plan_asks_and_is_checked_when_it_does() {
+        let default = CollectPlan::load(&shipped("collect.toml")).expect("collect.toml");
+        assert_eq!(default.slave_offset, None);
+        // left out of the written plan, so the default manifest stays as it was
+        let written = toml::to_string(&default).expect("toml");
+        assert!(!written.contains("slave_offset"), "{written}");
+
+        let dart = CollectPlan::load(&shipped("collect-dart.toml")).expect("collect-dart.toml");
+        let offset = dart
+            .slave_offset
+            .expect("collect-dart.toml has a [slave_offset]");
+        assert!(offset.sd_rad.iter().any(|&sd| sd > 0.0), "{offset:?}");
+        // everything else is the default person's plan
+        assert_eq!(
+            CollectPlan {
+                slave_offset: None,
+                ..dart.clone()
+            },
+            default
+        );
+
+        for (extra, field) in [
+            (
+                "sd_rad = [0.0, 0.5, 0.0]\ntime_constant_s = 2.0",
+                "slave_offset.sd_rad",
+            ),
+            (
+                "sd_rad = [0.0, -0.01, 0.0]\ntime_constant_s = 2.0",
+                "slave_offset.sd_rad",
+            ),
+            (
+                "sd_rad = [0.0, 0.01, 0.0]\ntime_constant_s = 0.0",
+                "slave_offset.time_constant_s",
+            ),
+            (
+                "sd_rad = [0.0, 0.01, 0.0]\ntime_constant_s = nan",
+                "slave_offset.time_constant_s",
+            ),
+            ("sd_rad = [0.0, 0.01, 0.0]", "time_constant_s"),
+            // serde names no key for a plan merged onto its base, only what it expected
+            (
+                "sd_rad = [0.0, 0.01]\ntime_constant_s = 2.0",
+                "array of length 3",
+            ),
+        ] {
+            let e = variant_error(
+                "slave-offset",
+                "collect.toml",
+                &format!("[slave_offset]\n{extra}\n"),
+            );
+            assert!(e.contains(field), "{extra}: {e}");
+        }
     }
 }

@@ -1158,7 +1158,11 @@ mod tests {
     fn target_forms_round_trip_and_the_reaction_enters_with_its_sign() {
         let x: [f32; INPUTS] = std::array::from_fn(|i| 0.1 * i as f32 - 0.3);
         let m: [f32; TARGETS] = std::array::from_fn(|i| 0.07 * i as f32 + 0.2);
-        for form in [TargetForm::Master, TargetForm::Residual] {
+        for form in [
+            TargetForm::Master,
+            TargetForm::Residual,
+            TargetForm::PostureResidual,
+        ] {
             let back = form.decode(&x, &form.encode(&x, &m));
             for i in 0..TARGETS {
                 assert!((back[i] - m[i]).abs() < 1e-6, "{form} channel {i}");
@@ -1169,6 +1173,12 @@ mod tests {
         assert_eq!(r[1], m[1] - x[1], "θ: master minus slave");
         assert_eq!(r[7], m[7] + x[7], "τ: master plus the slave's reaction");
         assert_eq!(TargetForm::Master.encode(&x, &m), m);
+        // the posture form: joints 2 and 3 relative to the slave, joint 1 the master's own
+        let p = TargetForm::PostureResidual.encode(&x, &m);
+        for i in 0..TARGETS {
+            let expected = if i % 3 == 0 { m[i] } else { r[i] };
+            assert_eq!(p[i], expected, "channel {i}");
+        }
         let e = "slave".parse::<TargetForm>().expect_err("unknown form");
         assert!(e.contains("`slave`") && e.contains("residual"), "{e}");
     }

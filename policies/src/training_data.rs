@@ -63,6 +63,14 @@ pub enum TargetForm {
     Master,
     /// The master's response relative to the slave's (see the type's documentation).
     Residual,
+    /// The posture joints (2 and 3: θ, θ̇, τ) relative to the slave's as in `Residual`,
+    /// joint 1 (the stroke) the master's response itself. The height of the paper is met
+    /// by the shoulder and elbow: the paper's form holds them within the demonstrations'
+    /// range (above the highest demonstration's paper its θ2 stops at the range's top and
+    /// the eraser leaves the line outwards), the skip connection passes the slave's
+    /// posture through; the stroke's rhythm stays the network's own, where a skip
+    /// connection lengthens an over-long stroke (what `Residual` did in closed loop).
+    PostureResidual,
 }
 
 impl TargetForm {
@@ -71,13 +79,16 @@ impl TargetForm {
         matches!(self, Self::Master)
     }
 
-    /// Sign of the slave's value in channel `i` of the residual: θ and θ̇ are subtracted,
-    /// τ added.
-    fn slave_sign(i: usize) -> f32 {
-        if i < 6 {
-            1.0
-        } else {
-            -1.0
+    /// What channel `i` (θ1..3, θ̇1..3, τ1..3) carries of the slave's value: θ and θ̇
+    /// subtract it, τ adds it (action and reaction), and channels in the master's own
+    /// form carry none.
+    fn slave_sign(self, i: usize) -> f32 {
+        let sign = if i < 6 { 1.0 } else { -1.0 };
+        match self {
+            Self::Master => 0.0,
+            Self::Residual => sign,
+            Self::PostureResidual if i % 3 != 0 => sign,
+            Self::PostureResidual => 0.0,
         }
     }
 
@@ -85,7 +96,7 @@ impl TargetForm {
     pub fn encode(self, x: &[f32; INPUTS], m: &[f32; TARGETS]) -> [f32; TARGETS] {
         match self {
             Self::Master => *m,
-            Self::Residual => std::array::from_fn(|i| m[i] - Self::slave_sign(i) * x[i]),
+            _ => std::array::from_fn(|i| m[i] - self.slave_sign(i) * x[i]),
         }
     }
 
@@ -94,7 +105,7 @@ impl TargetForm {
     pub fn decode(self, x: &[f32; INPUTS], y: &[f32; TARGETS]) -> [f32; TARGETS] {
         match self {
             Self::Master => *y,
-            Self::Residual => std::array::from_fn(|i| y[i] + Self::slave_sign(i) * x[i]),
+            _ => std::array::from_fn(|i| y[i] + self.slave_sign(i) * x[i]),
         }
     }
 }
@@ -105,8 +116,9 @@ impl std::str::FromStr for TargetForm {
         match s {
             "master" => Ok(Self::Master),
             "residual" => Ok(Self::Residual),
+            "posture-residual" => Ok(Self::PostureResidual),
             other => Err(format!(
-                "target form `{other}`: expected `master` or `residual`"
+                "target form `{other}`: expected `master`, `residual` or `posture-residual`"
             )),
         }
     }
@@ -117,6 +129,7 @@ impl std::fmt::Display for TargetForm {
         f.write_str(match self {
             Self::Master => "master",
             Self::Residual => "residual",
+            Self::PostureResidual => "posture-residual",
         })
     }
 }

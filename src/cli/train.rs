@@ -39,8 +39,9 @@ pub(super) struct TrainArgs {
     #[arg(long, default_value_t = 0.0)]
     input_noise: f64,
     /// What the network outputs: `master`, the master's response 20 ms ahead (the
-    /// paper's), or `residual`, that response relative to the slave's now (θm − θs,
-    /// θ̇m − θ̇s, τm + τs), which the policy adds back (docs/learning.md).
+    /// paper's), `residual`, that response relative to the slave's now (θm − θs,
+    /// θ̇m − θ̇s, τm + τs), which the policy adds back, or `posture-residual`, joints 2
+    /// and 3 relative to the slave's and joint 1 the master's own (docs/learning.md).
     #[arg(long, default_value_t = policies::training_data::TargetForm::Master)]
     target: policies::training_data::TargetForm,
     /// Convolution channels (the paper compared 9 and 16).

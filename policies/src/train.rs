@@ -1176,7 +1176,7 @@ mod tests {
         // the posture form: joints 2 and 3 relative to the slave, joint 1 the master's own
         let p = TargetForm::PostureResidual.encode(&x, &m);
         for i in 0..TARGETS {
-            let expected = if i % 3 == 0 { m[i] } else { r[i] };
+            let expected = if i.is_multiple_of(3) { m[i] } else { r[i] };
             assert_eq!(p[i], expected, "channel {i}");
         }
         let e = "slave".parse::<TargetForm>().expect_err("unknown form");

@@ -87,7 +87,7 @@ impl TargetForm {
         match self {
             Self::Master => 0.0,
             Self::Residual => sign,
-            Self::PostureResidual if i % 3 != 0 => sign,
+            Self::PostureResidual if !i.is_multiple_of(3) => sign,
             Self::PostureResidual => 0.0,
         }
     }

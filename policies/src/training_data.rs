@@ -64,12 +64,12 @@ pub enum TargetForm {
     /// The master's response relative to the slave's (see the type's documentation).
     Residual,
     /// The posture joints (2 and 3: θ, θ̇, τ) relative to the slave's as in `Residual`,
-    /// joint 1 (the stroke) the master's response itself. The height of the paper is met
-    /// by the shoulder and elbow: the paper's form holds them within the demonstrations'
-    /// range (above the highest demonstration's paper its θ2 stops at the range's top and
-    /// the eraser leaves the line outwards), the skip connection passes the slave's
-    /// posture through; the stroke's rhythm stays the network's own, where a skip
-    /// connection lengthens an over-long stroke (what `Residual` did in closed loop).
+    /// joint 1 (the stroke) the master's response itself. The shoulder and elbow meet
+    /// the paper's height: in the master's form the network must produce their angles
+    /// itself, and so reaches a paper above the demonstrations' only as far as it
+    /// extrapolates; the skip connection passes the slave's posture through and leaves
+    /// the network the master's small lead. The stroke's rhythm stays the network's own,
+    /// where a skip connection would lengthen an over-long stroke (docs/learning.md).
     PostureResidual,
 }
 

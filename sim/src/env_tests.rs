@@ -248,6 +248,115 @@ fn a_push_weaker_than_the_fracture_force_stalls_and_is_counted_when_it_retreats(
     assert!(!m.success);
 }
 
+/// The cucumber at `y` along the stroke, its end `lift_m` above the runway (negative:
+/// pressed into it), moving at `vy_m_s`.
+fn cucumber_at(p: &crate::SliceParams, y: f64, lift_m: f64, vy_m_s: f64) -> ToolState {
+    ToolState {
+        position_m: [0.236, y, p.surface_height_m + lift_m],
+        velocity_m_s: [0.0, vy_m_s, 0.0],
+        yaw_rad: 0.0,
+    }
+}
+
+#[test]
+fn a_retreat_leaves_the_kerf_and_the_next_pass_cuts_on_from_it() {
+    let p = slice_params();
+    let mut slicer = Slicer::new(p.clone(), REACH).expect("layout");
+    let r = p.cucumber_radius_m;
+    let (v, dt) = (0.05, 1e-4);
+    // first pass: into the blade up to 6 mm of engagement, then back out
+    let mut y = p.blade_y_m - r - 0.002;
+    let mut work = 0.0;
+    while y + r - p.blade_y_m < 0.006 {
+        slicer.tool_force_n(&cucumber_at(&p, y, -5e-5, v), dt);
+        work += slicer.blade_force_n() * v * dt;
+        y += v * dt;
+    }
+    // on the way back the flesh's indentation unloads, and then the blade is free
+    let mut last = f64::INFINITY;
+    while y + r > p.blade_y_m - 0.002 {
+        slicer.tool_force_n(&cucumber_at(&p, y, -5e-5, -v), dt);
+        assert!(
+            slicer.blade_force_n() <= last,
+            "the blade unloads on the way back"
+        );
+        last = slicer.blade_force_n();
+        y -= v * dt;
+    }
+    assert_eq!(last, 0.0);
+    assert_eq!(
+        (slicer.metrics().slices, slicer.metrics().stalls),
+        (0, 1),
+        "one unfinished cut"
+    );
+    // second pass: nothing to cut until the kerf's end, then on through the cucumber
+    let mut free_until = None;
+    while y < p.blade_y_m + r + 0.005 {
+        slicer.tool_force_n(&cucumber_at(&p, y, -5e-5, v), dt);
+        let f = slicer.blade_force_n();
+        if f > 0.0 && free_until.is_none() {
+            free_until = Some(y + r - p.blade_y_m);
+        }
+        work += f * v * dt;
+        y += v * dt;
+    }
+    let m = slicer.metrics();
+    assert_eq!((m.slices, m.stalls), (1, 1));
+    let kerf = free_until.expect("the blade met the flesh again");
+    assert!(
+        kerf > 0.005 && kerf < 0.0061,
+        "the second pass met the flesh {kerf} m in"
+    );
+    // two passes, one new surface: the work is still G_c·π·r² (plus the elastic
+    // indentation of the first pass, given back on the retreat, not counted here)
+    let energy = p.fracture_energy_j_m2 * std::f64::consts::PI * r * r;
+    assert!(
+        (work / energy - 1.0).abs() < 0.08,
+        "work {work:.4} J vs G_c·π·r² = {energy:.4} J"
+    );
+}
+
+#[test]
+fn the_blade_cuts_under_its_edge_and_not_above_it() {
+    let p = slice_params();
+    let r = p.cucumber_radius_m;
+    let t = p.slice_thickness_m;
+    // a pass at constant lift: the slices and stalls it leaves
+    let pass = |lift_m: f64| {
+        let mut slicer = Slicer::new(p.clone(), REACH).expect("layout");
+        let (v, dt) = (0.05, 1e-4);
+        let mut y = p.blade_y_m - r - 0.002;
+        let mut peak = 0.0_f64;
+        while y < p.blade_y_m + r + 0.005 {
+            slicer.tool_force_n(&cucumber_at(&p, y, lift_m, v), dt);
+            peak = peak.max(slicer.blade_force_n());
+            y += v * dt;
+        }
+        (slicer.metrics().slices, peak)
+    };
+    // lifted off the runway by half a slice, the cucumber still meets the edge
+    let (slices, peak) = pass(0.5 * t);
+    assert_eq!(slices, 1);
+    assert!(
+        peak > 0.5 * p.fracture_energy_j_m2 * 2.0 * r,
+        "peak {peak} N"
+    );
+    // above the edge it passes over the blade
+    assert_eq!(pass(1.5 * t), (0, 0.0));
+    // mid-cut, a lift above the edge abandons the slice
+    let mut slicer = Slicer::new(p.clone(), REACH).expect("layout");
+    let mut y = p.blade_y_m - r - 0.002;
+    while y + r - p.blade_y_m < 0.006 {
+        slicer.tool_force_n(&cucumber_at(&p, y, -5e-5, 0.05), 1e-4);
+        y += 0.05 * 1e-4;
+    }
+    slicer.tool_force_n(&cucumber_at(&p, y, 0.5 * t, 0.05), 1e-4);
+    assert!(slicer.blade_force_n() > 0.0, "still under the edge");
+    slicer.tool_force_n(&cucumber_at(&p, y, 1.5 * t, 0.05), 1e-4);
+    assert_eq!(slicer.blade_force_n(), 0.0);
+    assert_eq!((slicer.metrics().slices, slicer.metrics().stalls), (0, 1));
+}
+
 #[test]
 fn slow_strokes_meet_more_friction_than_medium_ones() {
     // The tool swept along the line's arc at the stroke amplitude (0.25 rad) and a 0.5 N

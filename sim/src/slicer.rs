@@ -10,6 +10,13 @@
 //! `k_b`) until that force is reached, then the cut front advances so the force stays at
 //! `F_c`: a weak, slow stroke stalls against the blade, and a stroke arriving with enough
 //! momentum (kinetic energy against `∫F_c du = G_c·π·r²`) cuts through.
+//!
+//! The edge stands a slice's thickness above the runway the cucumber slides on (the
+//! slice passes under it), so the blade cuts while the cucumber's end is below the
+//! edge, pressed on the runway or lifted by less than a slice; lifted higher, it passes
+//! over. A stroke that stops or turns back in the flesh leaves its kerf: the cut is
+//! counted as stalled, and the next pass meets the flesh where the kerf ends and cuts
+//! on from there.
 
 use serde::{Deserialize, Serialize};
 
@@ -177,23 +184,24 @@ impl Slicer {
         (x - self.surface_center_m[0]).abs() <= hx && (y - self.surface_center_m[1]).abs() <= hy
     }
 
-    /// Blade interaction; `y`, `vy`: the cucumber's centre and its velocity along the stroke.
-    fn blade(&mut self, y: f64, vy: f64, touching_surface: bool) -> f64 {
+    /// Blade interaction; `y`, `vy`: the cucumber's centre and its velocity along the
+    /// stroke; `under_edge`: its end is below the blade's edge.
+    fn blade(&mut self, y: f64, vy: f64, under_edge: bool) -> f64 {
         let r = self.params.cucumber_radius_m;
         // how far the cucumber's leading edge is past the blade edge
         let engaged = (y + r) - self.params.blade_y_m;
         match self.phase {
             BladePhase::Before => {
-                if !touching_surface || engaged <= 0.0 {
+                if !under_edge || engaged <= 0.0 {
                     return 0.0;
                 }
-                if engaged > ENTRY_WINDOW_M {
+                if engaged > self.cut_depth_m + ENTRY_WINDOW_M {
                     // set down beyond the edge (it was lifted over it): no cut
                     self.phase = BladePhase::Past;
                     return 0.0;
                 }
+                // a new cut, or back into the kerf of an unfinished one
                 self.phase = BladePhase::Cutting;
-                self.cut_depth_m = 0.0;
             }
             BladePhase::Past => {
                 // the return stroke slides back over the blade's back
@@ -204,15 +212,15 @@ impl Slicer {
             }
             BladePhase::Cutting => {}
         }
-        if engaged <= 0.0 || !touching_surface {
-            // retreated out of the blade, or lifted over it, with the slice unfinished
+        if engaged <= 0.0 || !under_edge {
+            // retreated out of the blade, or lifted over its edge, with the slice
+            // unfinished: the kerf stays in the flesh, and the next pass cuts on from it
             self.stalls += 1;
             self.phase = if engaged <= 0.0 {
                 BladePhase::Before
             } else {
                 BladePhase::Past
             };
-            self.cut_depth_m = 0.0;
             return 0.0;
         }
         let indentation = engaged - self.cut_depth_m;
@@ -255,7 +263,11 @@ impl Environment for Slicer {
         let normal = self.params.contact.normal_force_n(depth, -vz);
         self.peak_normal_n = self.peak_normal_n.max(normal);
         let [fx, fy] = self.params.friction.force_n([vx, vy], normal);
-        let blade = self.blade(y, vy, normal > 0.0);
+        // the blade's edge stands a slice's thickness above the runway the cucumber
+        // slides on (the slice passes under it): it cuts while the cucumber's end is
+        // below the edge, pressed on the runway or lifted by less than that
+        let under_edge = self.on_surface(x, y) && depth > -self.params.slice_thickness_m;
+        let blade = self.blade(y, vy, under_edge);
         self.blade_force_n = blade;
         self.peak_blade_n = self.peak_blade_n.max(blade);
         [fx, fy - blade, normal]

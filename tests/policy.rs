@@ -125,6 +125,8 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     let v = json(&simbench(&args));
     assert_eq!(v["training"]["epochs"], 3);
     assert_eq!(v["architecture"]["hidden"], 8);
+    // the default output form, recorded in the model
+    assert_eq!(v["target"], "posture-residual", "{v}");
     for f in [
         "model.safetensors",
         "config.json",

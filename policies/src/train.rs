@@ -76,7 +76,7 @@ impl Default for TrainConfig {
             val_fraction: 0.1,
             checkpoint_every: 50,
             input_noise: 0.0,
-            target: TargetForm::Master,
+            target: TargetForm::PostureResidual,
         }
     }
 }

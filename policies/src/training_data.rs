@@ -58,7 +58,9 @@ pub(crate) const MASTER: [&str; 9] = [
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TargetForm {
-    /// The master's response (the paper's; what every model before this option learned).
+    /// The master's response (the paper's). `Default` for serde: a model or checkpoint
+    /// written before the forms existed carries none and learned this one. Training's
+    /// default is [`TargetForm::PostureResidual`] (`TrainConfig::default`).
     #[default]
     Master,
     /// The master's response relative to the slave's (see the type's documentation).

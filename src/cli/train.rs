@@ -38,11 +38,12 @@ pub(super) struct TrainArgs {
     /// deviation; 0, the paper's setting, adds none).
     #[arg(long, default_value_t = 0.0)]
     input_noise: f64,
-    /// What the network outputs: `master`, the master's response 20 ms ahead (the
-    /// paper's), `residual`, that response relative to the slave's now (θm − θs,
-    /// θ̇m − θ̇s, τm + τs), which the policy adds back, or `posture-residual`, joints 2
-    /// and 3 relative to the slave's and joint 1 the master's own (docs/learning.md).
-    #[arg(long, default_value_t = policies::training_data::TargetForm::Master)]
+    /// What the network outputs, always decoded to the master's response 20 ms ahead:
+    /// `posture-residual` (the default), joints 2 and 3 relative to the slave's now
+    /// (θm − θs, θ̇m − θ̇s, τm + τs), which the policy adds back, and joint 1 the master's
+    /// own; `master`, the master's response itself (the paper's); `residual`, every
+    /// joint relative to the slave's (docs/learning.md).
+    #[arg(long, default_value_t = policies::training_data::TargetForm::PostureResidual)]
     target: policies::training_data::TargetForm,
     /// Convolution channels (the paper compared 9 and 16).
     #[arg(long, default_value_t = 16)]

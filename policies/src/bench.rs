@@ -172,6 +172,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, Be
         input_norm: norm,
         target_norm: tnorm,
         target: crate::training_data::TargetForm::Master,
+        freq_input: crate::training_data::FreqInput::Hz,
         dataset: model::DatasetInfo {
             path: String::new(),
             fingerprint: String::new(),

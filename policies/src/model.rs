@@ -19,7 +19,7 @@ use control::JointState;
 use serde::{Deserialize, Serialize};
 
 use crate::cnn_lstm::{CnnLstm, CnnLstmConfig, Stepper};
-use crate::training_data::{MinMax, TargetForm, INPUTS, TARGETS};
+use crate::training_data::{FreqInput, MinMax, TargetForm, INPUTS, TARGETS};
 use crate::{ConfigError, Observation, Policy, PolicyError};
 
 /// `format` of a model's config.json.
@@ -100,6 +100,10 @@ pub struct ModelConfig {
     /// the option) or its residual on the slave's ([`TargetForm`]).
     #[serde(default, skip_serializing_if = "TargetForm::is_master")]
     pub target: TargetForm,
+    /// How the frequency command enters the network (absent: hertz, every model written
+    /// before the option; [`FreqInput`]).
+    #[serde(default, skip_serializing_if = "FreqInput::is_hz")]
+    pub freq_input: FreqInput,
     /// The training data.
     pub dataset: DatasetInfo,
     /// The training run (of the first member, for an ensemble).
@@ -138,7 +142,11 @@ impl ModelConfig {
     /// The range of frequency commands seen in training \[Hz\] (the demonstrations' labels).
     pub fn trained_freq_range_hz(&self) -> (f64, f64) {
         let i = INPUTS - 1;
-        (self.input_norm.min[i] as f64, self.input_norm.max[i] as f64)
+        let (a, b) = (
+            self.freq_input.decode(f64::from(self.input_norm.min[i])),
+            self.freq_input.decode(f64::from(self.input_norm.max[i])),
+        );
+        (a.min(b), a.max(b))
     }
 }
 
@@ -521,6 +529,7 @@ fn ensemble_mismatch(first: &ModelConfig, other: &ModelConfig) -> Option<&'stati
     } else if first.input_norm != other.input_norm
         || first.target_norm != other.target_norm
         || first.target != other.target
+        || first.freq_input != other.freq_input
     {
         Some("input or target normalisation")
     } else if first.dataset.fingerprint != other.dataset.fingerprint {
@@ -641,7 +650,7 @@ impl Policy for CnnLstmPolicy {
             x[3 + j] = s.omega_rad_s[j] as f32;
             x[6 + j] = s.torque_nm[j] as f32;
         }
-        x[INPUTS - 1] = obs.freq_cmd_hz as f32;
+        x[INPUTS - 1] = self.config.freq_input.encode(obs.freq_cmd_hz);
         let x_raw = x;
         let x = self.config.input_norm.normalize(&x);
         // the mean of the normalised predictions: denormalising is affine, so this is

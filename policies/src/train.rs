@@ -29,7 +29,7 @@ use crate::dataset::{self, DatasetError, Manifest};
 use crate::error::ConfigError;
 use crate::model::{self, DatasetInfo, ModelConfig, ModelError, TrainingInfo};
 use crate::training_data::{
-    self, MinMax, Sequence, TargetForm, TrainingDataError, INPUTS, TARGETS,
+    self, FreqInput, MinMax, Sequence, TargetForm, TrainingDataError, INPUTS, TARGETS,
 };
 
 /// Hyper-parameters of a training run.
@@ -62,6 +62,10 @@ pub struct TrainConfig {
     /// option existed trained on the master's response.
     #[serde(default)]
     pub target: TargetForm,
+    /// How the frequency command enters the network ([`FreqInput`]); a checkpoint
+    /// written before this option existed used hertz.
+    #[serde(default)]
+    pub freq_input: FreqInput,
 }
 
 impl Default for TrainConfig {
@@ -77,6 +81,7 @@ impl Default for TrainConfig {
             checkpoint_every: 50,
             input_noise: 0.0,
             target: TargetForm::PostureResidual,
+            freq_input: FreqInput::Hz,
         }
     }
 }
@@ -584,8 +589,9 @@ pub fn train(
     let manifest = Manifest::load(data)?;
     let mut seqs = training_data::augmented_sequences(data)?;
     for s in &mut seqs {
-        for (x, y) in s.inputs.iter().zip(s.targets.iter_mut()) {
+        for (x, y) in s.inputs.iter_mut().zip(s.targets.iter_mut()) {
             *y = cfg.target.encode(x, y);
+            x[INPUTS - 1] = cfg.freq_input.encode(f64::from(x[INPUTS - 1]));
         }
     }
     let fingerprint = dataset::fingerprint(data)?;
@@ -686,6 +692,7 @@ pub fn train(
         input_norm: inorm.clone(),
         target_norm: tnorm.clone(),
         target: cfg.target,
+        freq_input: cfg.freq_input,
         dataset: dataset_info.clone(),
         training: TrainingInfo {
             epochs,
@@ -854,6 +861,7 @@ mod tests {
             checkpoint_every: 5,
             input_noise: 0.0,
             target: TargetForm::Master,
+            freq_input: FreqInput::Hz,
         }
     }
 
@@ -1152,6 +1160,61 @@ mod tests {
         let e = model::save_ensemble(&out_dir("residual-mixed"), &[out.clone(), m])
             .expect_err("mixed forms");
         assert!(e.to_string().contains("normalisation"), "{e}");
+    }
+
+    #[test]
+    fn a_period_model_learns_and_steps_on_the_commands_period() {
+        use crate::{Observation, Policy};
+        let data = swings("period");
+        let out = out_dir("period");
+        let cfg = TrainConfig {
+            freq_input: FreqInput::Period,
+            ..tiny(5)
+        };
+        let r = go(&data, &out, &cfg, false).expect("train");
+        let text = std::fs::read_to_string(out.join(model::CONFIG_FILE)).expect("config");
+        assert!(text.contains("\"freq_input\": \"period\""), "{text}");
+        // the statistics are of the period, the range reported in hertz
+        let i = INPUTS - 1;
+        let norm = &r.model.input_norm;
+        assert!((norm.min[i] - 1.0 / 1.9).abs() < 1e-5 && (norm.max[i] - 1.0 / 0.8).abs() < 1e-5);
+        let (lo, hi) = r.model.trained_freq_range_hz();
+        assert!(
+            (lo - 0.8).abs() < 1e-5 && (hi - 1.9).abs() < 1e-5,
+            "{lo} {hi}"
+        );
+        // the policy feeds the network the period: the same weights read as a model in
+        // hertz, stepped with the period as the "command", give the same outputs
+        let hz = out_dir("period-as-hz");
+        std::fs::create_dir_all(&hz).expect("dir");
+        std::fs::copy(out.join(model::WEIGHTS_FILE), hz.join(model::WEIGHTS_FILE)).expect("copy");
+        std::fs::write(
+            hz.join(model::CONFIG_FILE),
+            text.replace("\"freq_input\": \"period\",", ""),
+        )
+        .expect("write");
+        let mut as_period = model::CnnLstmPolicy::load(&out).expect("load");
+        let mut as_hz = model::CnnLstmPolicy::load(&hz).expect("load hz");
+        for k in 0..20 {
+            let slave = control::JointState {
+                theta_rad: [0.1 * (f64::from(k) * 0.3).sin(), 0.2, 0.8],
+                ..Default::default()
+            };
+            let f = 1.5;
+            let a = as_period
+                .step(&Observation {
+                    slave,
+                    freq_cmd_hz: f,
+                })
+                .expect("step");
+            let b = as_hz
+                .step(&Observation {
+                    slave,
+                    freq_cmd_hz: f64::from((1.0 / f) as f32),
+                })
+                .expect("step");
+            assert_eq!(a, b, "step {k}");
+        }
     }
 
     #[test]

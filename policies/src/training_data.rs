@@ -136,6 +136,66 @@ impl std::fmt::Display for TargetForm {
     }
 }
 
+/// How the frequency command enters the network, before its max–min normalisation.
+/// Commands above the demonstrations' fall outside the normalised range the network
+/// learned on; the period maps them closer to its edge (the demonstrations' 0.60–1.83 Hz
+/// are 0.55–1.66 s, so 2.69 Hz, 0.37 s, lies 16 % of the span beyond it, against 70 %
+/// in hertz).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FreqInput {
+    /// The command in hertz (the paper's; every model written before the option).
+    #[default]
+    Hz,
+    /// Its period, `1/f` \[s\].
+    Period,
+}
+
+impl FreqInput {
+    /// `true` for [`FreqInput::Hz`] (serde's `skip_serializing_if`).
+    pub fn is_hz(&self) -> bool {
+        matches!(self, Self::Hz)
+    }
+
+    /// The network's input for a command of `freq_hz` (positive).
+    pub fn encode(self, freq_hz: f64) -> f32 {
+        match self {
+            Self::Hz => freq_hz as f32,
+            Self::Period => (1.0 / freq_hz) as f32,
+        }
+    }
+
+    /// The command an input value stands for: the inverse of [`FreqInput::encode`].
+    pub fn decode(self, value: f64) -> f64 {
+        match self {
+            Self::Hz => value,
+            Self::Period => 1.0 / value,
+        }
+    }
+}
+
+impl std::str::FromStr for FreqInput {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "hz" => Ok(Self::Hz),
+            "period" => Ok(Self::Period),
+            other => Err(format!(
+                "frequency input `{other}`: expected `hz` or `period`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for FreqInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Hz => "hz",
+            Self::Period => "period",
+        })
+    }
+}
+
 /// One down-sampled sequence at the policy rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sequence {

@@ -45,6 +45,10 @@ pub(super) struct TrainArgs {
     /// joint relative to the slave's (docs/learning.md).
     #[arg(long, default_value_t = policies::training_data::TargetForm::PostureResidual)]
     target: policies::training_data::TargetForm,
+    /// How the frequency command enters the network: `hz` (the paper's) or `period`
+    /// (1/f, which maps commands above the demonstrations closer to the range it learned).
+    #[arg(long, default_value_t = policies::training_data::FreqInput::Hz)]
+    freq_input: policies::training_data::FreqInput,
     /// Convolution channels (the paper compared 9 and 16).
     #[arg(long, default_value_t = 16)]
     conv_channels: usize,
@@ -85,6 +89,7 @@ pub(super) fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         checkpoint_every: a.checkpoint_every,
         input_noise: a.input_noise,
         target: a.target,
+        freq_input: a.freq_input,
     };
     cfg.validate()?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());

@@ -147,6 +147,13 @@ fn training_a_tiny_model_writes_a_model_a_loss_curve_and_refuses_to_overwrite() 
     more.push("--resume");
     let v = json(&simbench(&more));
     assert_eq!(v["training"]["epochs"], 5);
+    // resuming with another setting is refused, and the message names it
+    let mut other = more.clone();
+    other.extend(["--target", "master"]);
+    assert_clean_error(
+        &simbench(&other),
+        "trained with target = posture-residual, this run asks for target = master",
+    );
 
     // the run kept a snapshot at its end; `select` ranks the snapshots in closed loop
     let grid = dir.join("select.toml");

@@ -230,6 +230,44 @@ pub enum TrainError {
     },
 }
 
+/// The settings in which two training configurations differ, each as `name = value`
+/// (nested settings as `architecture.hidden`): what the checkpoint was trained with,
+/// and what the run asks for.
+fn differing(trained: &TrainConfig, asked: &TrainConfig) -> (String, String) {
+    fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, v) in m {
+                    let name = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flatten(&name, v, out);
+                }
+            }
+            serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
+            other => out.push((prefix.to_string(), other.to_string())),
+        }
+    }
+    let fields = |c: &TrainConfig| {
+        let mut out = Vec::new();
+        if let Ok(v) = serde_json::to_value(c) {
+            flatten("", &v, &mut out);
+        }
+        out
+    };
+    let (a, b) = (fields(trained), fields(asked));
+    let (mut was, mut now) = (Vec::new(), Vec::new());
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        if x != y {
+            was.push(format!("{name} = {x}"));
+            now.push(format!("{name} = {y}"));
+        }
+    }
+    (was.join(", "), now.join(", "))
+}
+
 /// Why a run cannot resume from its checkpoint.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -238,11 +276,12 @@ pub enum ResumeError {
     #[error("{file}: {0}", file = STATE_FILE)]
     State(#[source] serde_json::Error),
     /// The run asks for other hyper-parameters than the checkpoint was trained with.
-    #[error("it was trained with {trained:?}, this run asks for {asked:?} (only --epochs and the checkpoint interval may change)")]
+    #[error("it was trained with {}, this run asks for {} (only --epochs and the checkpoint interval may change)", differing(trained, asked).0, differing(trained, asked).1)]
     ConfigChanged {
         /// The checkpoint's configuration.
         trained: Box<TrainConfig>,
-        /// This run's configuration.
+        /// This run's configuration (with the checkpoint's epochs and interval, which
+        /// may change).
         asked: Box<TrainConfig>,
     },
     /// The dataset's fingerprint differs from the checkpoint's.
@@ -625,7 +664,7 @@ pub fn train(
         if same != state.config {
             return Err(bad(ResumeError::ConfigChanged {
                 trained: Box::new(state.config),
-                asked: Box::new(cfg.clone()),
+                asked: Box::new(same),
             }));
         }
         if state.dataset_fingerprint != fingerprint {

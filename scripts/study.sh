@@ -18,7 +18,7 @@
 # "--target residual" for the output relative to the slave's; default none). The
 # demonstrations are collected once, by the first task that finds them missing (a lock
 # makes concurrent tasks wait), in OUT/demos.
-# One seed's run takes about 35 minutes on 2 cores.
+# One seed's run takes about 25 minutes on 2 cores (more beside other work).
 #SBATCH --job-name=simbench-study
 #SBATCH --cpus-per-task=2
 #SBATCH --time=01:00:00

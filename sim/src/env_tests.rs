@@ -192,12 +192,7 @@ fn the_blade_needs_the_fracture_force_and_the_cut_takes_the_fracture_energy() {
     let mut y = p.blade_y_m - r - 0.005;
     let mut work = 0.0;
     while y < p.blade_y_m + r + 0.005 {
-        let tool = ToolState {
-            position_m: [0.236, y, p.surface_height_m - depth],
-            velocity_m_s: [0.0, v, 0.0],
-            yaw_rad: 0.0,
-        };
-        slicer.tool_force_n(&tool, dt);
+        slicer.tool_force_n(&cucumber_at(&p, y, -depth, v), dt);
         work += slicer.blade_force_n() * v * dt;
         y += v * dt;
     }
@@ -221,12 +216,7 @@ fn a_push_weaker_than_the_fracture_force_stalls_and_is_counted_when_it_retreats(
     let push = 0.5;
     let mut y = p.blade_y_m - r - 0.002;
     for _ in 0..20000 {
-        let tool = ToolState {
-            position_m: [0.236, y, p.surface_height_m - depth],
-            velocity_m_s: [0.0, 0.01, 0.0],
-            yaw_rad: 0.0,
-        };
-        slicer.tool_force_n(&tool, 1e-4);
+        slicer.tool_force_n(&cucumber_at(&p, y, -depth, 0.01), 1e-4);
         if slicer.blade_force_n() >= push {
             break;
         }
@@ -236,12 +226,7 @@ fn a_push_weaker_than_the_fracture_force_stalls_and_is_counted_when_it_retreats(
     // retreat
     for _ in 0..100 {
         y -= 1e-4;
-        let tool = ToolState {
-            position_m: [0.236, y, p.surface_height_m - depth],
-            velocity_m_s: [0.0, -0.1, 0.0],
-            yaw_rad: 0.0,
-        };
-        slicer.tool_force_n(&tool, 1e-3);
+        slicer.tool_force_n(&cucumber_at(&p, y, -depth, -0.1), 1e-3);
     }
     let m = slicer.metrics();
     assert_eq!((m.slices, m.stalls), (0, 1));

@@ -51,8 +51,9 @@ fn missed_ticks(out: &Output) -> Option<u64> {
     after.split(' ').next()?.parse().ok()
 }
 
-/// Runs `simbench args` over the stand-in until `accept` takes its output, again when
-/// the machine stalled the run; panics with the last output otherwise.
+/// Runs `simbench args` over the stand-in until `accept` takes its output, again (with
+/// `--force`, over the stalled attempt's `--out`) when the machine stalled the run;
+/// panics with the last output otherwise.
 fn over_standin<T>(
     what: &str,
     args: &[&str],
@@ -64,7 +65,12 @@ fn over_standin<T>(
         ("SIMBENCH_STANDIN_RELAXED_WATCHDOG", OsStr::new("1")),
     ];
     for attempt in 1..=4 {
-        let out = simbench_env(args, &env);
+        // A retry writes over the stalled attempt's own output directory.
+        let mut argv = args.to_vec();
+        if attempt > 1 && argv.contains(&"--out") && !argv.contains(&"--force") {
+            argv.push("--force");
+        }
+        let out = simbench_env(&argv, &env);
         let verdict = if out.status.success() {
             accept(&out)
         } else {

@@ -281,8 +281,9 @@ fn the_policy_thread_gives_the_commands_of_the_plain_trial_and_never_holds_a_tic
         );
     }
     // a policy slower than its period: steps are late, the loop does not wait for them
+    // (a loop that waited would apply all 30 steps, none late, in 30 × 40 ms = 1.2 s;
+    // this one runs its 600 ticks, 0.18 s, on the steps that came back in time)
     let mut slow = paced_loop(tick);
-    let t0 = std::time::Instant::now();
     let (log, timing) = trial::run_on_policy_thread(
         &mut slow,
         &mut stroke(std::time::Duration::from_millis(40)),
@@ -291,11 +292,11 @@ fn the_policy_thread_gives_the_commands_of_the_plain_trial_and_never_holds_a_tic
         &mut Unobserved,
     )
     .expect("slow policy");
-    let elapsed = t0.elapsed().as_secs_f64();
     assert_eq!(log.time_s.len(), 600);
     assert!(timing.late >= 10, "{timing:?}");
     assert!(timing.max_step_s >= 0.04, "{timing:?}");
-    // the plain loop would take 30 steps × 40 ms = 1.2 s; this one the ticks' 0.18 s,
-    // the first step and the step in progress at the end
-    assert!(elapsed < 0.9, "{elapsed} s: the loop waited for the policy");
+    assert!(
+        timing.steps < 30,
+        "{timing:?}: every step was applied, the loop waited for the policy"
+    );
 }

@@ -189,6 +189,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, Be
             seed: 0,
             val_fraction: 0.0,
             input_noise: 0.0,
+            time_scale: None,
             final_train_loss: f64::NAN,
             final_val_loss: None,
             wall_s: 0.0,

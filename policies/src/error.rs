@@ -66,6 +66,14 @@ pub enum ConfigError {
     /// Checkpoints every 0 epochs.
     #[error("checkpoint interval 0: expected at least 1 epoch")]
     NoCheckpointInterval,
+    /// The time-scale range is out of bounds or reversed.
+    #[error("time scale {min}:{max}: expected MIN:MAX with 0.5 <= MIN <= MAX <= 2")]
+    TimeScale {
+        /// The smallest factor.
+        min: f64,
+        /// The largest factor.
+        max: f64,
+    },
 }
 
 #[cfg(test)]
@@ -147,6 +155,13 @@ mod tests {
                     ..ok.clone()
                 },
                 "checkpoint interval 0: expected at least 1 epoch",
+            ),
+            (
+                TrainConfig {
+                    time_scale: Some(crate::training_data::TimeScale([1.3, 0.9])),
+                    ..ok.clone()
+                },
+                "time scale 1.3:0.9: expected MIN:MAX with 0.5 <= MIN <= MAX <= 2",
             ),
         ];
         for (cfg, expected) in cases {

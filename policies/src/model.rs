@@ -72,6 +72,9 @@ pub struct TrainingInfo {
     /// Noise on the training inputs (normalised standard deviation; 0 in the paper).
     #[serde(default)]
     pub input_noise: f64,
+    /// The time-scale augmentation's factors, if any (`train --time-scale`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_scale: Option<crate::training_data::TimeScale>,
     /// Training loss of the last epoch (normalised MSE).
     pub final_train_loss: f64,
     /// Validation loss at the end, if any was held out.

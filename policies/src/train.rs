@@ -29,7 +29,7 @@ use crate::dataset::{self, DatasetError, Manifest};
 use crate::error::ConfigError;
 use crate::model::{self, DatasetInfo, ModelConfig, ModelError, TrainingInfo};
 use crate::training_data::{
-    self, FreqInput, MinMax, Sequence, TargetForm, TrainingDataError, INPUTS, TARGETS,
+    self, FreqInput, MinMax, Sequence, TargetForm, TimeScale, TrainingDataError, INPUTS, TARGETS,
 };
 
 /// Hyper-parameters of a training run.
@@ -66,6 +66,10 @@ pub struct TrainConfig {
     /// written before this option existed used hertz.
     #[serde(default)]
     pub freq_input: FreqInput,
+    /// The demonstrations' time axis rescaled by these factors as an augmentation
+    /// ([`TimeScale`]; `None`, the paper's setting, rescales nothing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_scale: Option<TimeScale>,
 }
 
 impl Default for TrainConfig {
@@ -82,6 +86,7 @@ impl Default for TrainConfig {
             input_noise: 0.0,
             target: TargetForm::PostureResidual,
             freq_input: FreqInput::Hz,
+            time_scale: None,
         }
     }
 }
@@ -127,6 +132,12 @@ impl TrainConfig {
         }
         if self.checkpoint_every == 0 {
             return Err(ConfigError::NoCheckpointInterval);
+        }
+        if let Some(t) = self.time_scale.filter(|t| !t.is_valid()) {
+            return Err(ConfigError::TimeScale {
+                min: t.0[0],
+                max: t.0[1],
+            });
         }
         Ok(())
     }
@@ -257,9 +268,19 @@ fn differing(trained: &TrainConfig, asked: &TrainConfig) -> (String, String) {
         }
         out
     };
+    // by name: a setting one of them leaves out (a `None` it does not write) is `none`
     let (a, b) = (fields(trained), fields(asked));
+    let value = |f: &[(String, String)], name: &str| {
+        f.iter()
+            .find(|(n, _)| n == name)
+            .map_or_else(|| "none".to_string(), |(_, v)| v.clone())
+    };
+    let mut names: Vec<&String> = a.iter().chain(&b).map(|(n, _)| n).collect();
+    let mut seen = std::collections::HashSet::new();
+    names.retain(|n| seen.insert(*n));
     let (mut was, mut now) = (Vec::new(), Vec::new());
-    for ((name, x), (_, y)) in a.iter().zip(&b) {
+    for name in names {
+        let (x, y) = (value(&a, name), value(&b, name));
         if x != y {
             was.push(format!("{name} = {x}"));
             now.push(format!("{name} = {y}"));
@@ -626,7 +647,7 @@ pub fn train(
         return Err(TrainError::Exists(out.to_path_buf()));
     }
     let manifest = Manifest::load(data)?;
-    let mut seqs = training_data::augmented_sequences(data)?;
+    let mut seqs = training_data::time_scaled_sequences(data, cfg.time_scale)?;
     for s in &mut seqs {
         for (x, y) in s.inputs.iter_mut().zip(s.targets.iter_mut()) {
             *y = cfg.target.encode(x, y);
@@ -742,6 +763,7 @@ pub fn train(
             seed: cfg.seed,
             val_fraction: cfg.val_fraction,
             input_noise: cfg.input_noise,
+            time_scale: cfg.time_scale,
             final_train_loss: last.0,
             final_val_loss: last.1,
             wall_s,
@@ -901,7 +923,32 @@ mod tests {
             input_noise: 0.0,
             target: TargetForm::Master,
             freq_input: FreqInput::Hz,
+            time_scale: None,
         }
+    }
+
+    #[test]
+    fn a_changed_setting_is_named_also_when_one_side_leaves_it_out() {
+        let trained = TrainConfig::default();
+        let asked = TrainConfig {
+            time_scale: Some(TimeScale([0.9, 1.2])),
+            architecture: CnnLstmConfig {
+                hidden: 64,
+                ..trained.architecture
+            },
+            ..trained.clone()
+        };
+        assert_eq!(
+            differing(&trained, &asked),
+            (
+                "architecture.hidden = 50, time_scale = none".to_string(),
+                "architecture.hidden = 64, time_scale = [0.9,1.2]".to_string()
+            )
+        );
+        assert_eq!(
+            differing(&trained, &trained.clone()),
+            (String::new(), String::new())
+        );
     }
 
     fn out_dir(name: &str) -> PathBuf {

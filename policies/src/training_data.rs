@@ -196,6 +196,69 @@ impl std::fmt::Display for FreqInput {
     }
 }
 
+/// A training augmentation beyond the paper's: the demonstrations' time axis rescaled
+/// by factors from `[min, max]` (`train --time-scale MIN:MAX`), so that the network also
+/// sees each demonstration a little slower or faster than the person made it, labelled
+/// with the frequency it then has. A sequence down-sampled every `s` samples of 1 kHz
+/// instead of the policy's 20 runs `s/20` times as fast: its velocities and its label
+/// are multiplied by `s/20` and its target is the master's response `s` samples later
+/// (20 ms of the rescaled time). Angles and torques keep their recorded values (the
+/// paper's motion copying rescales a recording the same way), so the inertial part of a
+/// rescaled torque is not what a faster stroke would need; the factors are whole
+/// samples per step (`min·20 … max·20`, 0.05 apart), one per down-sampling offset in
+/// turn, so the number of sequences is that of the plain 20× augmentation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct TimeScale(pub [f64; 2]);
+
+impl TimeScale {
+    /// Smallest and largest factor accepted.
+    pub const LIMITS: (f64, f64) = (0.5, 2.0);
+
+    /// Whether the range is one `train` accepts: `LIMITS.0 ≤ min ≤ max ≤ LIMITS.1`.
+    pub fn is_valid(&self) -> bool {
+        let [lo, hi] = self.0;
+        let (a, b) = Self::LIMITS;
+        lo.is_finite() && hi.is_finite() && a <= lo && lo <= hi && hi <= b
+    }
+
+    /// The down-sampling strides \[1 kHz samples\] for a plain stride of `stride`.
+    fn strides(&self, stride: usize) -> Vec<usize> {
+        let [lo, hi] = self.0;
+        let from = ((lo * stride as f64).round() as usize).max(1);
+        let to = ((hi * stride as f64).round() as usize).max(from);
+        (from..=to).collect()
+    }
+}
+
+impl std::str::FromStr for TimeScale {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parse = |v: &str| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("time scale `{s}`: expected MIN:MAX, e.g. 0.9:1.2"))
+        };
+        let t = match s.split_once(':') {
+            Some((lo, hi)) => Self([parse(lo)?, parse(hi)?]),
+            None => Err(format!("time scale `{s}`: expected MIN:MAX, e.g. 0.9:1.2"))?,
+        };
+        if !t.is_valid() {
+            let (a, b) = Self::LIMITS;
+            return Err(format!(
+                "time scale `{s}`: expected MIN:MAX with {a} <= MIN <= MAX <= {b}"
+            ));
+        }
+        Ok(t)
+    }
+}
+
+impl std::fmt::Display for TimeScale {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}", self.0[0], self.0[1])
+    }
+}
+
 /// One down-sampled sequence at the policy rate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sequence {
@@ -255,6 +318,15 @@ pub enum TrainingDataError {
 /// Reads every episode of the dataset in `dir` and returns its 20× augmented 50 Hz
 /// sequences (`augmentations` offsets; the paper uses 20 = 20 ms / 1 ms).
 pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataError> {
+    time_scaled_sequences(dir, None)
+}
+
+/// [`augmented_sequences`], each offset's sequence rescaled in time by the next factor
+/// of `time_scale` ([`TimeScale`]); `None` is the plain augmentation.
+pub fn time_scaled_sequences(
+    dir: &Path,
+    time_scale: Option<TimeScale>,
+) -> Result<Vec<Sequence>, TrainingDataError> {
     let manifest = Manifest::load(dir)?;
     if manifest.episodes.is_empty() {
         return Err(TrainingDataError::Empty(dir.to_path_buf()));
@@ -264,6 +336,7 @@ pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataErro
     if stride == 0 || (stride_f - stride as f64).abs() > 1e-9 {
         return Err(TrainingDataError::Rate(manifest.sample_rate_hz));
     }
+    let strides = time_scale.map(|t| t.strides(stride));
     let mut out = Vec::new();
     for (index, entry) in manifest.episodes.iter().enumerate() {
         let ep = Manifest::read_episode(dir, entry)?;
@@ -296,23 +369,34 @@ pub fn augmented_sequences(dir: &Path) -> Result<Vec<Sequence>, TrainingDataErro
         let master: Vec<&[f64]> = MASTER.iter().map(|c| col(c)).collect::<Result<_, _>>()?;
         let rows = ep.rows();
         for offset in 0..stride {
-            let steps: Vec<usize> = (offset..rows.saturating_sub(stride))
-                .step_by(stride)
-                .collect();
+            let (step, speed) = match &strides {
+                None => (stride, None),
+                Some(s) => {
+                    let step = s[offset % s.len()];
+                    (step, Some(step as f64 / stride as f64))
+                }
+            };
+            // velocities (columns 3..6) and the label run `speed` times as fast
+            let scaled = |i: usize, v: f64| match speed {
+                Some(f) if (3..6).contains(&i) => v * f,
+                _ => v,
+            };
+            let label = speed.map_or(entry.label_freq_hz, |f| entry.label_freq_hz * f);
+            let steps: Vec<usize> = (offset..rows.saturating_sub(step)).step_by(step).collect();
             let inputs = steps
                 .iter()
                 .map(|&k| {
                     let mut x = [0.0f32; INPUTS];
                     for (i, c) in slave.iter().enumerate() {
-                        x[i] = c[k] as f32;
+                        x[i] = scaled(i, c[k]) as f32;
                     }
-                    x[INPUTS - 1] = entry.label_freq_hz as f32;
+                    x[INPUTS - 1] = label as f32;
                     x
                 })
                 .collect();
             let targets = steps
                 .iter()
-                .map(|&k| std::array::from_fn(|i| master[i][k + stride] as f32))
+                .map(|&k| std::array::from_fn(|i| scaled(i, master[i][k + step]) as f32))
                 .collect();
             out.push(Sequence {
                 inputs,
@@ -418,6 +502,74 @@ mod tests {
             }
         }
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_time_scaled_sequence_runs_faster_or_slower_with_its_velocities_and_label() {
+        let dir = dataset("timescale", 15_000);
+        let scale: TimeScale = "0.8:1.2".parse().expect("range");
+        let seqs = time_scaled_sequences(&dir, Some(scale)).expect("sequences");
+        assert_eq!(
+            seqs.len(),
+            20,
+            "one sequence per offset, as without the scale"
+        );
+        let mut steps_seen = std::collections::BTreeSet::new();
+        for (offset, s) in seqs.iter().enumerate() {
+            // 16..=24 samples a step (factors 0.80, 0.85, … 1.20), one per offset in turn
+            let step = 16 + offset % 9;
+            let speed = step as f64 / 20.0;
+            steps_seen.insert(step);
+            assert_eq!(s.offset, offset);
+            assert_eq!(
+                s.inputs.len(),
+                (offset..15_000 - step).step_by(step).count()
+            );
+            for (i, (x, y)) in s.inputs.iter().zip(&s.targets).enumerate() {
+                let t_in = (offset + step * i) as f64 * 1e-3;
+                // angles as recorded, velocities and the label `speed` times as fast
+                approx::assert_relative_eq!(f64::from(x[0]), t_in.sin(), epsilon = 1e-6);
+                approx::assert_relative_eq!(
+                    f64::from(x[3]),
+                    (4.0 * t_in).sin() * speed,
+                    epsilon = 1e-6
+                );
+                approx::assert_relative_eq!(f64::from(x[6]), (7.0 * t_in).sin(), epsilon = 1e-6);
+                approx::assert_relative_eq!(f64::from(x[9]), 1.21 * speed, epsilon = 1e-6);
+                // the target is one step of the rescaled time later
+                approx::assert_relative_eq!(
+                    f64::from(y[0]),
+                    t_in + step as f64 * 1e-3,
+                    epsilon = 1e-5
+                );
+                approx::assert_relative_eq!(f64::from(y[3]), -3.0 * speed, epsilon = 1e-6);
+                approx::assert_relative_eq!(y[6], -6.0);
+            }
+        }
+        assert_eq!(steps_seen.len(), 9, "{steps_seen:?}");
+        // no scale: the plain augmentation, value for value
+        assert_eq!(
+            time_scaled_sequences(&dir, None).expect("plain"),
+            augmented_sequences(&dir).expect("plain")
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_time_scale_out_of_range_or_malformed_is_refused_naming_it() {
+        for (arg, names) in [
+            ("1.2:0.8", "1.2:0.8"),
+            ("0.3:1.0", "0.3:1.0"),
+            ("0.9:2.5", "0.9:2.5"),
+            ("1.1", "`1.1`"),
+            ("a:b", "`a:b`"),
+            ("NaN:1", "NaN:1"),
+        ] {
+            let e = arg.parse::<TimeScale>().expect_err(arg);
+            assert!(e.contains(names) && e.contains("MIN:MAX"), "{arg}: {e}");
+        }
+        let t: TimeScale = "0.9:1.25".parse().expect("valid");
+        assert_eq!(t.to_string().parse::<TimeScale>(), Ok(t));
     }
 
     #[test]

@@ -49,6 +49,11 @@ pub(super) struct TrainArgs {
     /// (1/f, which maps commands above the demonstrations closer to the range it learned).
     #[arg(long, default_value_t = policies::training_data::FreqInput::Hz)]
     freq_input: policies::training_data::FreqInput,
+    /// Augmentation beyond the paper's: also train on the demonstrations with their time
+    /// axis rescaled by factors from MIN to MAX (0.05 apart; velocities and the
+    /// frequency label scaled alike), e.g. `0.9:1.2`; off by default.
+    #[arg(long, value_name = "MIN:MAX")]
+    time_scale: Option<policies::training_data::TimeScale>,
     /// Convolution channels (the paper compared 9 and 16).
     #[arg(long, default_value_t = 16)]
     conv_channels: usize,
@@ -90,6 +95,7 @@ pub(super) fn run_train(a: TrainArgs) -> anyhow::Result<()> {
         input_noise: a.input_noise,
         target: a.target,
         freq_input: a.freq_input,
+        time_scale: a.time_scale,
     };
     cfg.validate()?;
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());

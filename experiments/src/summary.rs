@@ -93,13 +93,13 @@ pub fn key(x: f64) -> String {
     format!("{x:.2}")
 }
 
-/// The demonstrations' frequency range: the labels the NN was trained on (or the
+/// The demonstrations' frequency range: their labels, as the NN's config records them (or the
 /// default plan's metronome range when no model is in the sweep).
 fn demo_range(grid: &SweepGrid) -> (f64, f64) {
     for m in &grid.methods {
         if let Ok(PolicyChoice::Nn(dir)) = m.parse::<PolicyChoice>() {
             if let Ok(cfg) = policies::model::load_config(&dir) {
-                return cfg.trained_freq_range_hz();
+                return cfg.demonstrated_freq_range_hz();
             }
         }
     }

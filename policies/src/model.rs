@@ -142,7 +142,22 @@ fn member_prefix(i: usize) -> String {
 }
 
 impl ModelConfig {
-    /// The range of frequency commands seen in training \[Hz\] (the demonstrations' labels).
+    /// The demonstrations' range of frequency commands \[Hz\]: [`Self::trained_freq_range_hz`]
+    /// with a time-scale augmentation's factors taken out (they stretch the labels the
+    /// network saw beyond what the person demonstrated).
+    pub fn demonstrated_freq_range_hz(&self) -> (f64, f64) {
+        let (a, b) = self.trained_freq_range_hz();
+        match self.training.time_scale {
+            Some(t) => {
+                let (lo, hi) = t.factors(20);
+                (a / lo, b / hi)
+            }
+            None => (a, b),
+        }
+    }
+
+    /// The range of frequency commands seen in training \[Hz\] (the demonstrations' labels,
+    /// rescaled too under `train --time-scale`).
     pub fn trained_freq_range_hz(&self) -> (f64, f64) {
         let i = INPUTS - 1;
         let (a, b) = (

@@ -1249,6 +1249,42 @@ mod tests {
     }
 
     #[test]
+    fn a_time_scaled_model_records_its_factors_and_the_demonstrations_range() {
+        let data = swings("timescale-train");
+        let out = out_dir("timescale");
+        let cfg = TrainConfig {
+            time_scale: Some(TimeScale([0.8, 1.2])),
+            ..tiny(2)
+        };
+        let r = go(&data, &out, &cfg, false).expect("train");
+        let text = std::fs::read_to_string(out.join(model::CONFIG_FILE)).expect("config");
+        assert!(
+            text.contains("\"time_scale\": [\n      0.8,\n      1.2\n    ]"),
+            "{text}"
+        );
+        // the network saw labels from 0.8 × 0.8 to 1.9 × 1.2 Hz; the person made 0.8–1.9
+        let (lo, hi) = r.model.trained_freq_range_hz();
+        assert!(
+            (lo - 0.64).abs() < 1e-5 && (hi - 2.28).abs() < 1e-5,
+            "{lo} {hi}"
+        );
+        let (lo, hi) = r.model.demonstrated_freq_range_hz();
+        assert!(
+            (lo - 0.8).abs() < 1e-5 && (hi - 1.9).abs() < 1e-5,
+            "{lo} {hi}"
+        );
+        // without the option nothing is written and the two ranges agree
+        let plain = go(&data, &out_dir("timescale-plain"), &tiny(2), false).expect("train");
+        assert_eq!(
+            plain.model.trained_freq_range_hz(),
+            plain.model.demonstrated_freq_range_hz()
+        );
+        assert!(!serde_json::to_string(&plain.model)
+            .expect("json")
+            .contains("time_scale"));
+    }
+
+    #[test]
     fn a_period_model_learns_and_steps_on_the_commands_period() {
         use crate::{Observation, Policy};
         let data = swings("period");

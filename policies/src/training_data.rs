@@ -222,6 +222,14 @@ impl TimeScale {
         lo.is_finite() && hi.is_finite() && a <= lo && lo <= hi && hi <= b
     }
 
+    /// The smallest and the largest factor used at a plain stride of `stride` samples
+    /// (whole samples per step: `0.87` is `17/20` at 1 kHz).
+    pub fn factors(&self, stride: usize) -> (f64, f64) {
+        let s = self.strides(stride);
+        let f = |k: usize| k as f64 / stride as f64;
+        (f(s[0]), f(s[s.len() - 1]))
+    }
+
     /// The down-sampling strides \[1 kHz samples\] for a plain stride of `stride`.
     fn strides(&self, stride: usize) -> Vec<usize> {
         let [lo, hi] = self.0;

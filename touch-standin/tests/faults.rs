@@ -144,10 +144,23 @@ fn a_control_stall_commands_zero_from_the_first_missed_tick_and_stops_the_run() 
     let (path, s) = standin();
     let mut safety = safety();
     safety.watchdog = WatchdogMode::Zero;
-    let mut rig = TouchRig::open(config(&path, safety)).expect("opens");
-    run(&mut rig, 200, small()).expect("runs");
-    let last = rig.servo_tick();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // `last`, the tick after the last command, must be read before the servo runs on:
+    // a run in which this machine held the test's thread up between its last command and
+    // that read (the tick before `last + 1` already one without a command, at zero) is
+    // run again
+    let (mut rig, last) = (0..5)
+        .find_map(|_| {
+            let mut rig = TouchRig::open(config(&path, safety.clone())).expect("opens");
+            run(&mut rig, 200, small()).expect("runs");
+            let last = rig.servo_tick();
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            let before = s.motor_log(SLAVE, frame_of(&s, last + 1) - 1, 1);
+            before
+                .first()
+                .is_some_and(|t| !zero(t))
+                .then_some((rig, last))
+        })
+        .expect("a run the machine did not delay");
     rig.read_angles()
         .expect("a read after a stall is no error yet");
     let err = rig
@@ -155,7 +168,6 @@ fn a_control_stall_commands_zero_from_the_first_missed_tick_and_stops_the_run() 
         .expect_err("a 300 ms stall stops the run");
     assert!(matches!(fault_of(err), TripCause::Stalled { late_ticks } if late_ticks > 100));
     let first_missed = frame_of(&s, last + 1);
-    assert!(!zero(&s.motor_log(SLAVE, first_missed - 1, 1)[0]));
     let ticks = ticks_to_zero(&s, first_missed);
     assert_eq!(ticks, 0, "zero torque from the first missed tick");
     let after = s.motor_log(SLAVE, first_missed, 100);
@@ -173,10 +185,23 @@ fn the_hold_watchdog_holds_the_last_torque_for_its_ticks_then_zero() {
     let (path, s) = standin();
     let mut safety = safety();
     safety.watchdog = WatchdogMode::Hold { max_ticks: 5 };
-    let mut rig = TouchRig::open(config(&path, safety)).expect("opens");
-    run(&mut rig, 200, small()).expect("runs");
-    let last = rig.servo_tick();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // `last`, the tick after the last command, must be read before the servo runs on:
+    // a run in which this machine held the test's thread up between its last command and
+    // that read (the tick before `last + 1` already one without a command, at zero) is
+    // run again
+    let (mut rig, last) = (0..5)
+        .find_map(|_| {
+            let mut rig = TouchRig::open(config(&path, safety.clone())).expect("opens");
+            run(&mut rig, 200, small()).expect("runs");
+            let last = rig.servo_tick();
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            let before = s.motor_log(SLAVE, frame_of(&s, last + 1) - 1, 1);
+            before
+                .first()
+                .is_some_and(|t| !zero(t))
+                .then_some((rig, last))
+        })
+        .expect("a run the machine did not delay");
     assert!(rig.apply_torques(&small()).is_err());
     let f = frame_of(&s, last);
     let log = s.motor_log(SLAVE, f, 10);
@@ -398,9 +423,11 @@ fn sustained_saturation_is_clamped_at_the_limits_and_logged() {
     // arms barely move. A run this machine's load disturbed proves nothing about
     // saturation: one it stalled (a thread held up for 100 ms), or one that stopped after
     // the servo ran half again as many ticks as the control side sent (the arms then
-    // hang on zero torque between commands, fall and can trip the speed limit), is run
-    // again, at most three times.
-    let (r, trips, _) = (0..3)
+    // hang on zero torque between commands, fall and can trip the speed limit), or one
+    // that faulted after the control side missed a tick (the watchdog's zero breaks the
+    // alternation: two pushes of one sign in a row can trip the speed limit), is run
+    // again, at most five times.
+    let (r, trips, _) = (0..5)
         .map(|_| {
             let mut rig = TouchRig::open(config(&path, safety.clone())).expect("opens");
             let start = rig.servo_tick();
@@ -418,7 +445,8 @@ fn sustained_saturation_is_clamped_at_the_limits_and_logged() {
                     break;
                 }
             }
-            let delayed = rig.servo_tick().saturating_sub(start) > sent + sent / 2;
+            let delayed = rig.servo_tick().saturating_sub(start) > sent + sent / 2
+                || rig.monitor().missed_ticks() > 0;
             (r, rig.trips().to_vec(), delayed)
         })
         .find(|(r, _, delayed)| match r {

@@ -138,29 +138,38 @@ fn a_configured_ramp_raises_forces_at_the_start_of_a_run() {
     assert_clean(&s);
 }
 
+/// Opens a rig, runs 200 ticks of a small command and then sends nothing for 300 ms;
+/// returns the rig and `last`, the servo tick read just after the last command. `last`
+/// must be read before the servo runs on: a run in which this machine held the test's
+/// thread up between its last command and that read (the tick before `last + 1` already
+/// one without a command, at zero) is run again, up to five times.
+fn stall_after_a_run(
+    path: &std::path::Path,
+    s: &hardware::standin::StandIn,
+    safety: &hardware::SafetyConfig,
+) -> (TouchRig, u64) {
+    (0..5)
+        .find_map(|_| {
+            let mut rig = TouchRig::open(config(path, safety.clone())).expect("opens");
+            run(&mut rig, 200, small()).expect("runs");
+            let last = rig.servo_tick();
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            let before = s.motor_log(SLAVE, frame_of(s, last + 1) - 1, 1);
+            before
+                .first()
+                .is_some_and(|t| !zero(t))
+                .then_some((rig, last))
+        })
+        .expect("a run the machine did not delay")
+}
+
 #[test]
 fn a_control_stall_commands_zero_from_the_first_missed_tick_and_stops_the_run() {
     let _g = serial();
     let (path, s) = standin();
     let mut safety = safety();
     safety.watchdog = WatchdogMode::Zero;
-    // `last`, the tick after the last command, must be read before the servo runs on:
-    // a run in which this machine held the test's thread up between its last command and
-    // that read (the tick before `last + 1` already one without a command, at zero) is
-    // run again
-    let (mut rig, last) = (0..5)
-        .find_map(|_| {
-            let mut rig = TouchRig::open(config(&path, safety.clone())).expect("opens");
-            run(&mut rig, 200, small()).expect("runs");
-            let last = rig.servo_tick();
-            std::thread::sleep(std::time::Duration::from_millis(300));
-            let before = s.motor_log(SLAVE, frame_of(&s, last + 1) - 1, 1);
-            before
-                .first()
-                .is_some_and(|t| !zero(t))
-                .then_some((rig, last))
-        })
-        .expect("a run the machine did not delay");
+    let (mut rig, last) = stall_after_a_run(&path, &s, &safety);
     rig.read_angles()
         .expect("a read after a stall is no error yet");
     let err = rig
@@ -185,23 +194,7 @@ fn the_hold_watchdog_holds_the_last_torque_for_its_ticks_then_zero() {
     let (path, s) = standin();
     let mut safety = safety();
     safety.watchdog = WatchdogMode::Hold { max_ticks: 5 };
-    // `last`, the tick after the last command, must be read before the servo runs on:
-    // a run in which this machine held the test's thread up between its last command and
-    // that read (the tick before `last + 1` already one without a command, at zero) is
-    // run again
-    let (mut rig, last) = (0..5)
-        .find_map(|_| {
-            let mut rig = TouchRig::open(config(&path, safety.clone())).expect("opens");
-            run(&mut rig, 200, small()).expect("runs");
-            let last = rig.servo_tick();
-            std::thread::sleep(std::time::Duration::from_millis(300));
-            let before = s.motor_log(SLAVE, frame_of(&s, last + 1) - 1, 1);
-            before
-                .first()
-                .is_some_and(|t| !zero(t))
-                .then_some((rig, last))
-        })
-        .expect("a run the machine did not delay");
+    let (mut rig, last) = stall_after_a_run(&path, &s, &safety);
     assert!(rig.apply_torques(&small()).is_err());
     let f = frame_of(&s, last);
     let log = s.motor_log(SLAVE, f, 10);

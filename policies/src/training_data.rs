@@ -242,15 +242,10 @@ impl TimeScale {
 impl std::str::FromStr for TimeScale {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let parse = |v: &str| {
-            v.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("time scale `{s}`: expected MIN:MAX, e.g. 0.9:1.2"))
-        };
-        let t = match s.split_once(':') {
-            Some((lo, hi)) => Self([parse(lo)?, parse(hi)?]),
-            None => Err(format!("time scale `{s}`: expected MIN:MAX, e.g. 0.9:1.2"))?,
-        };
+        let malformed = || format!("time scale `{s}`: expected MIN:MAX, e.g. 0.9:1.2");
+        let parse = |v: &str| v.trim().parse::<f64>().map_err(|_| malformed());
+        let (lo, hi) = s.split_once(':').ok_or_else(malformed)?;
+        let t = Self([parse(lo)?, parse(hi)?]);
         if !t.is_valid() {
             let (a, b) = Self::LIMITS;
             return Err(format!(

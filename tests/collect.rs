@@ -307,3 +307,133 @@ fn replaying_master_responses_reproduces_the_demonstration_and_slave_responses_f
     assert!(rb < 0.9 && lb > 20.0, "(b) ×{rb}, {lb}°");
     assert!(out.join("replay_theta_s1.png").exists() && out.join("replay_tau_s1.png").exists());
 }
+
+/// `augment` replays the demonstrations on the slave faster: the replays keep the
+/// master's rescaled strokes as their master columns, the slave's real response (with
+/// the loop's roll-off) as their slave columns, and the measured frequency as the label;
+/// the person's episodes are copied byte for byte.
+#[test]
+fn augment_adds_replays_labelled_by_the_frequency_the_slave_ran_at() {
+    let root = temp_dir("augment");
+    let (demos, aug) = (root.join("demos"), root.join("aug"));
+    let out = collect(
+        &demos,
+        &[
+            "--freqs",
+            "1.22,1.83",
+            "--heights",
+            "5.6",
+            "--duration-s",
+            "8",
+            "--seed",
+            "4",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let path = |p: &std::path::Path| p.to_str().expect("utf8").to_owned();
+    let augment = |extra: &[&str]| {
+        let (d, o) = (path(&demos), path(&aug));
+        let mut args = vec!["augment", "--data", &d, "--out", &o];
+        args.extend_from_slice(extra);
+        simbench(&args)
+    };
+    let out = augment(&["--targets-hz", "2.3", "--jobs", "1"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("1 of 1 replays kept"), "{stdout}");
+
+    let (m0, m) = (
+        Manifest::load(&demos).expect("demos"),
+        Manifest::load(&aug).expect("augmented"),
+    );
+    assert_eq!(m.episodes.len(), 3);
+    assert_eq!(m.episodes[..2], m0.episodes[..]);
+    for e in &m0.episodes {
+        assert_eq!(
+            std::fs::read(demos.join(&e.file)).expect("demo"),
+            std::fs::read(aug.join(&e.file)).expect("copy"),
+            "{}",
+            e.file
+        );
+        assert!(!e.is_replay());
+    }
+    let r = &m.episodes[2];
+    assert!(r.is_replay());
+    // the nearest demonstration to 2.3 Hz is the 1.83 Hz one
+    let src = &m0.episodes[1];
+    assert_eq!(r.extra["replay_of"], serde_json::json!(src.file));
+    assert_eq!(r.freq_cmd_hz, 2.3);
+    assert!(
+        (r.label_freq_hz / 2.3 - 1.0).abs() < 0.03,
+        "label {}",
+        r.label_freq_hz
+    );
+    assert_eq!(r.extra["success"], serde_json::json!(true));
+    assert_eq!(
+        m.demonstrated_label_range_hz(),
+        m0.demonstrated_label_range_hz()
+    );
+
+    let rep = Manifest::read_episode(&aug, r).expect("replay");
+    let demo = Manifest::read_episode(&demos, src).expect("source");
+    assert!(rep.column("master_torque_ref1_nm").is_none());
+    assert!(rep.column("hand_force_x_n").is_none());
+    let col = |ep: &Episode, c: &str| ep.column(c).expect(c).to_vec();
+    // the master columns: the source's master, its time axis scaled by 2.3 / label (within
+    // the first pass, before playback loops), its velocities scaled alike
+    let scale = 2.3 / src.label_freq_hz;
+    let (t, th, om) = (
+        col(&rep, "time_s"),
+        col(&rep, "master_theta1_rad"),
+        col(&rep, "master_omega1_rad_s"),
+    );
+    let (th0, om0) = (
+        col(&demo, "master_theta1_rad"),
+        col(&demo, "master_omega1_rad_s"),
+    );
+    let lerp = |c: &[f64], s: f64| {
+        let x = s * 1000.0;
+        let k = x.floor() as usize;
+        c[k] + (x - k as f64) * (c[k + 1] - c[k])
+    };
+    for k in (0..4000).step_by(97) {
+        let s = t[k] * scale;
+        assert!((th[k] - lerp(&th0, s)).abs() < 1e-9, "θ at row {k}");
+        assert!((om[k] - scale * lerp(&om0, s)).abs() < 1e-9, "θ̇ at row {k}");
+    }
+    // the slave's response is the loop's at 2.3 Hz: a smaller stroke than it made at
+    // 1.83 Hz for the same master stroke (the roll-off toward the bandwidth)
+    let ratio = |ep: &Episode| {
+        let pp = |c: &str| {
+            let v = &col(ep, c)[3000..];
+            v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+        };
+        pp("slave_theta1_rad") / pp("master_theta1_rad")
+    };
+    assert!(
+        ratio(&rep) < 0.95 * ratio(&demo),
+        "{} {}",
+        ratio(&rep),
+        ratio(&demo)
+    );
+
+    // a dataset that holds replays already is refused, and so are bad targets
+    let again = simbench(&[
+        "augment",
+        "--data",
+        &path(&aug),
+        "--out",
+        &path(&root.join("x")),
+    ]);
+    assert_clean_error(&again, "already holds replays");
+    assert_clean_error(&augment(&["--targets-hz", "0", "--force"]), "--targets-hz");
+    assert_clean_error(&augment(&["--nearest", "0", "--force"]), "--nearest 0");
+}

@@ -10,6 +10,7 @@
 //! [`sim::Simulated`] or takes a [`sim::SimRig`]. The library knows no command line,
 //! plot, progress bar or recording format: it reports through [`observe`]'s traits.
 
+pub mod augment;
 pub mod bench;
 pub mod bode;
 pub mod collect;

@@ -145,6 +145,13 @@ impl Replay {
         })
     }
 
+    /// What the replay commands for trial time `t_s` (the recording at `t_s` times the
+    /// time scale): the master response a trial's policy step returns for the step whose
+    /// output is due at `t_s`.
+    pub fn state_at_trial_time(&self, t_s: f64) -> JointState {
+        self.at(t_s * self.scale)
+    }
+
     /// The recorded state at recording time `s`, linearly interpolated, velocities
     /// times `velocity_factor`.
     fn at(&self, mut s: f64) -> JointState {

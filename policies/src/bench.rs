@@ -179,6 +179,7 @@ pub fn inference_step(cfg: CnnLstmConfig, steps: usize) -> Result<StepTiming, Be
             episodes: 0,
             sequences: 0,
             scenario: None,
+            demonstrated_freq_hz: None,
         },
         training: model::TrainingInfo {
             epochs: 0,

@@ -117,7 +117,35 @@ pub struct Manifest {
     pub episodes: Vec<EpisodeEntry>,
 }
 
+/// Manifest `extra` key naming where an episode came from; `simbench augment` writes
+/// [`REPLAY_SOURCE`] there for the replays it adds (the person's demonstrations do not
+/// carry the key).
+pub const SOURCE_KEY: &str = "source";
+/// [`SOURCE_KEY`]'s value for an episode replayed on the slave, not demonstrated.
+pub const REPLAY_SOURCE: &str = "replay";
+
+impl EpisodeEntry {
+    /// Whether this episode is a replay on the slave (`simbench augment`), not one of the
+    /// person's demonstrations.
+    pub fn is_replay(&self) -> bool {
+        self.extra.get(SOURCE_KEY).and_then(|v| v.as_str()) == Some(REPLAY_SOURCE)
+    }
+}
+
 impl Manifest {
+    /// The range of the person's frequency labels \[Hz\], replays left out (`None`
+    /// without a demonstration).
+    pub fn demonstrated_label_range_hz(&self) -> Option<[f64; 2]> {
+        self.episodes
+            .iter()
+            .filter(|e| !e.is_replay())
+            .map(|e| e.label_freq_hz)
+            .fold(None, |acc, f| match acc {
+                None => Some([f, f]),
+                Some([lo, hi]) => Some([lo.min(f), hi.max(f)]),
+            })
+    }
+
     /// Reads and checks `DIR/manifest.json`.
     pub fn load(dir: &Path) -> Result<Self, DatasetError> {
         let path = dir.join("manifest.json");

@@ -49,6 +49,10 @@ pub struct DatasetInfo {
     /// models trained before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<serde_json::Value>,
+    /// The range of the person's frequency labels \[Hz\], written when the dataset also
+    /// holds replays (`simbench augment`), whose labels lie beyond it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demonstrated_freq_hz: Option<[f64; 2]>,
 }
 
 /// How a model was trained.
@@ -142,10 +146,14 @@ fn member_prefix(i: usize) -> String {
 }
 
 impl ModelConfig {
-    /// The demonstrations' range of frequency commands \[Hz\]: [`Self::trained_freq_range_hz`]
+    /// The demonstrations' range of frequency commands \[Hz\]: the person's labels where
+    /// the dataset also held replays, else [`Self::trained_freq_range_hz`]
     /// with a time-scale augmentation's factors taken out (they stretch the labels the
     /// network saw beyond what the person demonstrated).
     pub fn demonstrated_freq_range_hz(&self) -> (f64, f64) {
+        if let Some([lo, hi]) = self.dataset.demonstrated_freq_hz {
+            return (lo, hi);
+        }
         let (a, b) = self.trained_freq_range_hz();
         match self.training.time_scale {
             Some(t) => {

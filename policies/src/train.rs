@@ -743,6 +743,12 @@ pub fn train(
         episodes: manifest.episodes.len(),
         sequences: seqs.len(),
         scenario: Some(manifest.scenario.clone()),
+        demonstrated_freq_hz: manifest
+            .episodes
+            .iter()
+            .any(|e| e.is_replay())
+            .then(|| manifest.demonstrated_label_range_hz())
+            .flatten(),
     };
     let model_config = |epochs: usize, last: (f64, Option<f64>), wall_s: f64| ModelConfig {
         format: model::MODEL_FORMAT.into(),
@@ -1282,6 +1288,47 @@ mod tests {
         assert!(!serde_json::to_string(&plain.model)
             .expect("json")
             .contains("time_scale"));
+    }
+
+    #[test]
+    fn a_model_of_demonstrations_and_replays_records_the_persons_range() {
+        let (data, mut w) = testdata::writer("replays-train");
+        for (i, f) in [0.8, 1.3, 1.9].into_iter().enumerate() {
+            testdata::add_swing(&mut w, i, f, 3000);
+        }
+        // a fourth episode that `simbench augment` would have added: a replay, faster
+        testdata::add_swing(&mut w, 3, 2.4, 3000);
+        let mut m = crate::dataset::Manifest::load(&data).expect("manifest");
+        m.episodes[3].extra.insert(
+            crate::dataset::SOURCE_KEY.into(),
+            serde_json::json!(crate::dataset::REPLAY_SOURCE),
+        );
+        std::fs::write(
+            data.join("manifest.json"),
+            serde_json::to_string_pretty(&m).expect("json"),
+        )
+        .expect("write");
+        assert_eq!(m.demonstrated_label_range_hz(), Some([0.8, 1.9]));
+        let r = go(&data, &out_dir("replays"), &tiny(2), false).expect("train");
+        assert_eq!(r.model.dataset.demonstrated_freq_hz, Some([0.8, 1.9]));
+        let (lo, hi) = r.model.trained_freq_range_hz();
+        assert!(
+            (lo - 0.8).abs() < 1e-5 && (hi - 2.4).abs() < 1e-5,
+            "{lo} {hi}"
+        );
+        assert_eq!(r.model.demonstrated_freq_range_hz(), (0.8, 1.9));
+        // a dataset of demonstrations only writes no such field
+        let plain = go(
+            &swings("replays-plain"),
+            &out_dir("replays-plain"),
+            &tiny(2),
+            false,
+        )
+        .expect("train");
+        assert_eq!(plain.model.dataset.demonstrated_freq_hz, None);
+        assert!(!serde_json::to_string(&plain.model)
+            .expect("json")
+            .contains("demonstrated_freq_hz"));
     }
 
     #[test]

@@ -6,6 +6,7 @@
 // stay unescaped here, although rustdoc takes them for links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+mod augment;
 mod bench;
 mod bode;
 mod collect;
@@ -27,6 +28,7 @@ use experiments::{STROKE_AMPLITUDE_RAD, TASK_POSE_RAD};
 use sim::limits;
 
 use crate::{dataset_plot, plot, record, sweep_report, training};
+use augment::AugmentArgs;
 use bench::BenchArgs;
 use bode::BodeArgs;
 use collect::CollectArgs;
@@ -63,6 +65,8 @@ enum Command {
     Slice(TaskArgs),
     /// Demonstrations by the simulated operator under bilateral control, as a Parquet dataset.
     Collect(CollectArgs),
+    /// Replay the demonstrations on the slave at other speeds; keep the successful replays as teacher data.
+    Augment(AugmentArgs),
     /// Train the CNN-LSTM on a demonstration dataset (paper §III-B).
     Train(TrainArgs),
     /// Headless success-rate sweep over frequency commands, heights and methods (§IV-C–E).
@@ -225,6 +229,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => dataset::run_plot_dataset(args),
         Command::Replay(args) => replay::run_replay(args),
         Command::Devices(args) => touch::run_devices(args),
+        Command::Augment(args) => augment::run_augment(args),
         Command::Train(args) => train::run_train(args),
         Command::Sweep(args) => sweep::run_sweep(args),
         Command::Merge(args) => sweep::run_merge(args),

@@ -434,6 +434,7 @@ fn augment_adds_replays_labelled_by_the_frequency_the_slave_ran_at() {
         &path(&root.join("x")),
     ]);
     assert_clean_error(&again, "already holds replays");
+    assert!(!root.join("x").exists(), "a refused run claimed its --out");
     assert_clean_error(&augment(&["--targets-hz", "0", "--force"]), "--targets-hz");
     assert_clean_error(&augment(&["--nearest", "0", "--force"]), "--nearest 0");
 }

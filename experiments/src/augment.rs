@@ -27,6 +27,7 @@ use policies::dataset::{
 };
 use sim::{tasks, DeviceParams, EraseParams};
 
+use crate::collect::push_state;
 use crate::observe::{Progress, TickObserver};
 use crate::rigloop::{SlaveLoop, Tick};
 
@@ -203,10 +204,17 @@ fn replay(
     ))
 }
 
-fn push_state(row: &mut Vec<f64>, s: &JointState) {
-    row.extend_from_slice(&s.theta_rad);
-    row.extend_from_slice(&s.omega_rad_s);
-    row.extend_from_slice(&s.torque_nm);
+/// The manifest of the dataset in `data`, refused if it holds replays already (augment
+/// the person's demonstrations, not a dataset made of them).
+pub fn demonstrations(data: &Path) -> anyhow::Result<Manifest> {
+    let manifest = Manifest::load(data)?;
+    if manifest.episodes.iter().any(EpisodeEntry::is_replay) {
+        anyhow::bail!(
+            "{}: already holds replays; augment the person's demonstrations",
+            data.display()
+        );
+    }
+    Ok(manifest)
 }
 
 /// Writes to `out` the dataset in `data` with the replays of `plan` that succeed added
@@ -221,13 +229,7 @@ pub fn replay_augment(
     jobs_at_once: usize,
     progress: &dyn Progress,
 ) -> anyhow::Result<(Manifest, Vec<ReplayResult>)> {
-    let manifest = Manifest::load(data)?;
-    if manifest.episodes.iter().any(EpisodeEntry::is_replay) {
-        anyhow::bail!(
-            "{}: already holds replays; augment the person's demonstrations",
-            data.display()
-        );
-    }
+    let manifest = demonstrations(data)?;
     let erase: EraseParams = serde_json::from_value(manifest.scenario["erase"].clone())
         .with_context(|| {
             format!(

@@ -320,7 +320,7 @@ pub fn demonstrate(
     ))
 }
 
-fn push_state(row: &mut Vec<f64>, s: &JointState) {
+pub(crate) fn push_state(row: &mut Vec<f64>, s: &JointState) {
     row.extend_from_slice(&s.theta_rad);
     row.extend_from_slice(&s.omega_rad_s);
     row.extend_from_slice(&s.torque_nm);

@@ -43,6 +43,8 @@ pub(super) fn run_augment(args: AugmentArgs) -> anyhow::Result<()> {
             args.out.display()
         );
     }
+    // checked before the output is claimed, so a refused run leaves no directory
+    experiments::augment::demonstrations(&args.data)?;
     let _lock = OutLock::acquire(&args.out)?;
     let jobs = args.jobs.get()?;
     let device = args.device.load()?;

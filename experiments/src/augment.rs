@@ -27,14 +27,12 @@ use policies::dataset::{
 };
 use sim::{tasks, DeviceParams, EraseParams};
 
-use crate::collect::push_state;
+use crate::collect::{erase_extra, label_hz, push_state};
 use crate::observe::{Progress, TickObserver};
 use crate::rigloop::{SlaveLoop, Tick};
 
 /// Replays loop over whole cycles of the demonstration after this much of it \[s\].
 const STEADY_FROM_S: f64 = 3.0;
-/// The label skips the first seconds, as a demonstration's does \[s\].
-const LABEL_SKIP_S: f64 = 2.0;
 
 /// Which replays to make.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,31 +162,13 @@ fn replay(
         out.push_row(&row);
     }
     let theta_s1: Vec<f64> = log.slave.iter().map(|s| s.theta_rad[0]).collect();
-    let skip = (LABEL_SKIP_S / control::CONTROL_PERIOD_S) as usize;
-    let label = control::peak_frequency_hz(
-        theta_s1.get(skip..).unwrap_or(&[]),
-        1.0 / control::CONTROL_PERIOD_S,
-    )
-    .context("the slave did not move: no frequency label")?;
-    let mut extra = BTreeMap::new();
+    let label = label_hz(&theta_s1)?;
+    let mut extra = erase_extra(&metrics);
     extra.insert(SOURCE_KEY.to_owned(), serde_json::json!(REPLAY_SOURCE));
     extra.insert("replay_of".to_owned(), serde_json::json!(src.file));
     extra.insert(
         "replay_of_label_hz".to_owned(),
         serde_json::json!(src.label_freq_hz),
-    );
-    extra.insert(
-        "erased_fraction".to_owned(),
-        serde_json::json!(metrics.erased_fraction),
-    );
-    extra.insert(
-        "left_work_area".to_owned(),
-        serde_json::json!(metrics.left_work_area),
-    );
-    extra.insert("success".to_owned(), serde_json::json!(metrics.success));
-    extra.insert(
-        "mean_normal_force_n".to_owned(),
-        serde_json::json!(metrics.mean_normal_force_n),
     );
     Ok((
         out,

@@ -278,30 +278,9 @@ pub fn demonstrate(
     }
     let ticks = (spec.duration_s / control::CONTROL_PERIOD_S).round() as usize;
     let ep = record_episode(&mut lp, &mut person, ticks, observer)?;
-    let theta_s1 = ep.column("slave_theta1_rad").unwrap_or(&[]);
-    // label the strokes, not the first 2 s in which the person settles and starts
-    let skip = (2.0 / control::CONTROL_PERIOD_S) as usize;
-    let label = control::peak_frequency_hz(
-        theta_s1.get(skip..).unwrap_or(&[]),
-        1.0 / control::CONTROL_PERIOD_S,
-    )
-    .context("the slave did not move: no frequency label")?;
-    let metrics = lp.rig.env().metrics();
+    let label = label_hz(ep.column("slave_theta1_rad").unwrap_or(&[]))?;
     let person = person.0;
-    let mut extra = BTreeMap::new();
-    extra.insert(
-        "erased_fraction".to_owned(),
-        serde_json::json!(metrics.erased_fraction),
-    );
-    extra.insert(
-        "left_work_area".to_owned(),
-        serde_json::json!(metrics.left_work_area),
-    );
-    extra.insert("success".to_owned(), serde_json::json!(metrics.success));
-    extra.insert(
-        "mean_normal_force_n".to_owned(),
-        serde_json::json!(metrics.mean_normal_force_n),
-    );
+    let mut extra = erase_extra(&lp.rig.env().metrics());
     extra.insert(
         "final_press_n".to_owned(),
         serde_json::json!(person.press_n()),
@@ -318,6 +297,36 @@ pub fn demonstrate(
             extra,
         },
     ))
+}
+
+/// An episode's frequency label: the FFT peak of its θ_s1 (1 kHz), the strokes only,
+/// not the first 2 s in which the person settles and starts.
+pub(crate) fn label_hz(theta_s1: &[f64]) -> anyhow::Result<f64> {
+    let skip = (2.0 / control::CONTROL_PERIOD_S) as usize;
+    control::peak_frequency_hz(
+        theta_s1.get(skip..).unwrap_or(&[]),
+        1.0 / control::CONTROL_PERIOD_S,
+    )
+    .context("the slave did not move: no frequency label")
+}
+
+/// The erasing task's outcome as an episode's manifest `extra`.
+pub(crate) fn erase_extra(metrics: &sim::EraseMetrics) -> BTreeMap<String, serde_json::Value> {
+    BTreeMap::from([
+        (
+            "erased_fraction".to_owned(),
+            serde_json::json!(metrics.erased_fraction),
+        ),
+        (
+            "left_work_area".to_owned(),
+            serde_json::json!(metrics.left_work_area),
+        ),
+        ("success".to_owned(), serde_json::json!(metrics.success)),
+        (
+            "mean_normal_force_n".to_owned(),
+            serde_json::json!(metrics.mean_normal_force_n),
+        ),
+    ])
 }
 
 pub(crate) fn push_state(row: &mut Vec<f64>, s: &JointState) {

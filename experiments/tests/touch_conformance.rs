@@ -52,20 +52,23 @@ fn rig_at(s: &StandIn, path: &std::path::Path, pose: [f64; 3]) -> anyhow::Result
     })?)
 }
 
-/// Runs `attempt` again (up to six times in all) when it failed after this machine
+/// Attempts of [`again_on_missed_ticks`].
+const ATTEMPTS: usize = 10;
+
+/// Runs `attempt` again (up to ten times in all) when it failed after this machine
 /// delayed the test's thread past a deadline (a missed tick, which the watchdog covers
 /// and which makes two runs differ); any other failure fails the test.
 fn again_on_missed_ticks<T>(
     what: &str,
     mut attempt: impl FnMut(&RefCell<Vec<Monitor>>) -> anyhow::Result<T>,
 ) -> T {
-    for n in 1..=6 {
+    for n in 1..=ATTEMPTS {
         let monitors = RefCell::new(Vec::new());
         let result = attempt(&monitors);
         let missed: u64 = monitors.borrow().iter().map(Monitor::missed_ticks).sum();
         match result {
             Ok(v) => return v,
-            Err(e) if missed > 0 && n < 6 => {
+            Err(e) if missed > 0 && n < ATTEMPTS => {
                 eprintln!("{what}: {missed} missed ticks, again ({e})");
             }
             Err(e) => panic!("{what}: {e} ({missed} missed ticks)"),
@@ -101,7 +104,7 @@ fn torques_saturate_at_the_limit() {
     // Both runs of a joint must be the same tick for tick, so every deadline must be
     // met: slow the stand-in's clock (the arms still step 1 ms a tick) and run again
     // when this machine delayed the test's thread past one anyway.
-    s.set_period_us(3000);
+    s.set_period_us(5000);
     for joint in 0..3 {
         again_on_missed_ticks(&format!("joint {}", joint + 1), |monitors| {
             conformance::saturates_at_the_limit(

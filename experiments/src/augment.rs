@@ -16,8 +16,6 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::mpsc;
 
 use anyhow::Context;
 use control::JointState;
@@ -27,7 +25,7 @@ use policies::dataset::{
 };
 use sim::{tasks, DeviceParams, EraseParams};
 
-use crate::collect::{erase_extra, label_hz, push_state};
+use crate::collect::{erase_extra, label_hz, on_threads, push_state};
 use crate::observe::{Progress, TickObserver};
 use crate::rigloop::{SlaveLoop, Tick};
 
@@ -241,47 +239,32 @@ pub fn replay_augment(
         writer.add(&Manifest::read_episode(data, e)?, e.clone())?;
     }
     progress.start(jobs.len() as u64);
-    let next = AtomicUsize::new(0);
-    let (tx, rx) = mpsc::channel();
     let mut results = Vec::new();
-    let result = std::thread::scope(|scope| -> anyhow::Result<()> {
-        for _ in 0..jobs_at_once.max(1).min(jobs.len()) {
-            let tx = tx.clone();
-            let (next, jobs, erase) = (&next, &jobs, &erase);
-            scope.spawn(move || loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(job) = jobs.get(i) else { break };
-                let r = replay(data, device, erase, job).with_context(|| {
-                    format!("replaying {} at {} Hz", job.source.file, job.target_hz)
-                });
-                if tx.send((i, r)).is_err() {
-                    break;
-                }
-            });
-        }
-        drop(tx);
-        let mut done: BTreeMap<usize, (Episode, EpisodeEntry)> = BTreeMap::new();
-        let mut written = 0;
-        for (i, r) in rx {
-            done.insert(i, r?);
+    let mut done: BTreeMap<usize, anyhow::Result<(Episode, EpisodeEntry)>> = BTreeMap::new();
+    let result = on_threads(
+        &jobs,
+        jobs_at_once,
+        |job| {
+            replay(data, device, &erase, job)
+                .with_context(|| format!("replaying {} at {} Hz", job.source.file, job.target_hz))
+        },
+        |i, r| {
+            done.insert(i, r);
             // in file order, so the dataset does not depend on the thread count
-            while let Some((ep, entry)) = done.remove(&written) {
+            while let Some(r) = done.remove(&results.len()) {
+                let (ep, entry) = r?;
                 let kept = entry.extra.get("success").and_then(|v| v.as_bool()) == Some(true);
                 if kept {
                     writer.add(&ep, entry.clone())?;
                 }
                 results.push(ReplayResult { entry, kept });
-                written += 1;
             }
             progress.advance("");
-        }
-        Ok(())
-    });
+            Ok(())
+        },
+    );
     progress.finish();
-    if let Err(e) = result {
-        next.store(jobs.len(), Ordering::Relaxed);
-        return Err(e);
-    }
+    result?;
     Ok((writer.manifest().clone(), results))
 }
 

@@ -299,6 +299,42 @@ pub fn demonstrate(
     ))
 }
 
+/// Runs `work` on every item, `jobs` threads at a time, and hands each result with its
+/// item's index to `sink` on the calling thread as it finishes (in no fixed order). An
+/// error from `sink` stops the workers: they take no further item.
+pub(crate) fn on_threads<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    work: impl Fn(&T) -> R + Sync,
+    mut sink: impl FnMut(usize, R) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel();
+    let result = std::thread::scope(|scope| -> anyhow::Result<()> {
+        for _ in 0..jobs.max(1).min(items.len()) {
+            let tx = tx.clone();
+            let (next, work) = (&next, &work);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                if tx.send((i, work(item))).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        for (i, r) in rx {
+            if let Err(e) = sink(i, r) {
+                // stop the other workers quickly: they see no more items
+                next.store(items.len(), Ordering::Relaxed);
+                return Err(e);
+            }
+        }
+        Ok(())
+    });
+    result
+}
+
 /// An episode's frequency label: the FFT peak of its θ_s1 (1 kHz), the strokes only,
 /// not the first 2 s in which the person settles and starts.
 pub(crate) fn label_hz(theta_s1: &[f64]) -> anyhow::Result<f64> {
@@ -383,51 +419,37 @@ where
     let mut writer = DatasetWriter::create(out, manifest, force)?;
     let specs = episodes(plan);
     progress.start(specs.len() as u64);
-    let next = AtomicUsize::new(0);
-    let (tx, rx) = mpsc::channel();
-    let result = std::thread::scope(|scope| -> anyhow::Result<()> {
-        for _ in 0..jobs.max(1).min(specs.len()) {
-            let tx = tx.clone();
-            let (next, specs, erase) = (&next, &specs, &erase);
-            scope.spawn(move || loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(spec) = specs.get(i) else { break };
-                let r = demonstrate(
-                    device,
-                    erase,
-                    &plan.operator,
-                    plan.slave_offset.as_ref(),
-                    *spec,
-                    &mut observer(spec),
+    let result = on_threads(
+        &specs,
+        jobs,
+        |spec| {
+            demonstrate(
+                device,
+                &erase,
+                &plan.operator,
+                plan.slave_offset.as_ref(),
+                *spec,
+                &mut observer(spec),
+            )
+            .with_context(|| {
+                format!(
+                    "episode {} ({} Hz, {} cm)",
+                    spec.index,
+                    spec.freq_hz,
+                    100.0 * spec.height_m
                 )
-                .with_context(|| {
-                    format!(
-                        "episode {} ({} Hz, {} cm)",
-                        spec.index,
-                        spec.freq_hz,
-                        100.0 * spec.height_m
-                    )
-                });
-                if tx.send(r).is_err() {
-                    break;
-                }
-            });
-        }
-        drop(tx);
+            })
+        },
         // the main thread writes, so each finished episode lands before the next
-        for r in rx {
+        |_, r| {
             let (ep, entry) = r?;
             writer.add(&ep, entry)?;
             progress.advance("");
-        }
-        Ok(())
-    });
+            Ok(())
+        },
+    );
     progress.finish();
-    if let Err(e) = result {
-        // stop the other workers quickly: they see no more specs
-        next.store(specs.len(), Ordering::Relaxed);
-        return Err(e);
-    }
+    result?;
     Ok(writer.manifest().clone())
 }
 

@@ -571,6 +571,59 @@ mod tests {
         );
     }
 
+    /// The slave's stroke turns (the largest |θs1| between two zero crossings) over a
+    /// 12 s demonstration after the swing has settled, and whether it erased.
+    fn stroke_turns_rad(swing_noise_cv: f64) -> (Vec<f64>, bool) {
+        let (ep, entry, ..) = demo(|o| o.swing_noise_cv = swing_noise_cv, 3, 12.0);
+        let th1 = &ep.column("slave_theta1_rad").expect("θ1")[3000..];
+        let mut turns = Vec::new();
+        let mut peak = 0.0f64;
+        for w in th1.windows(2) {
+            peak = peak.max(w[1].abs());
+            if w[0].signum() != w[1].signum() {
+                turns.push(peak);
+                peak = 0.0;
+            }
+        }
+        // the first and last are partial strokes
+        let n = turns.len();
+        (
+            turns[1..n.saturating_sub(1)].to_vec(),
+            entry.extra["success"] == true,
+        )
+    }
+
+    #[test]
+    fn a_wandering_swing_varies_the_strokes_and_the_person_still_erases() {
+        let spread = |t: &[f64]| {
+            let mean = t.iter().sum::<f64>() / t.len() as f64;
+            let sd = (t.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / t.len() as f64).sqrt();
+            (mean, sd / mean)
+        };
+        let (steady, ok_steady) = stroke_turns_rad(0.0);
+        let (wandering, ok_wandering) = stroke_turns_rad(0.08);
+        assert!(
+            steady.len() > 15 && wandering.len() > 15,
+            "{} and {} strokes",
+            steady.len(),
+            wandering.len()
+        );
+        assert!(
+            ok_steady && ok_wandering,
+            "both demonstrations erase the line"
+        );
+        let ((m0, cv0), (m1, cv1)) = (spread(&steady), spread(&wandering));
+        assert!(
+            cv1 > 1.3 * cv0,
+            "turns vary by {cv1:.3} with an 8 % swing noise vs {cv0:.3} without"
+        );
+        // the adaptation keeps the strokes where the person means them: the mean turn moves little
+        assert!(
+            (m1 / m0 - 1.0).abs() < 0.1,
+            "mean turn {m1:.3} rad vs {m0:.3} rad"
+        );
+    }
+
     #[test]
     fn a_slave_offset_displaces_the_slave_from_the_master_and_the_person_still_erases() {
         let offset = sim::SlaveOffsetParams {

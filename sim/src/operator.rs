@@ -91,6 +91,16 @@ pub struct OperatorParams {
     /// Left out of a written plan when 0, so older plans' manifests are reproduced.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub start_aim_error_m: f64,
+    /// Standard deviation of the per-stroke change of the planned swing, as a fraction
+    /// of it [-] (planning noise on a stroke's extent: the extent of repeated reaching
+    /// movements varies by 5–10 % of their length, more than their direction — Gordon,
+    /// Ghilardi & Ghez 1994, "Accuracy of planar reaching movements I"; van Beers 2009).
+    /// It accumulates until the swing adaptation notices the slave turning short or long,
+    /// so the demonstrations show strokes that overshoot and the person shrinking the next
+    /// one. Left out of a written plan when 0 (the default person), whose demonstrations it
+    /// then reproduces draw for draw.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub swing_noise_cv: f64,
     /// What the person takes for the erasing progress they press for. Left out of a
     /// written plan when it is the serde default, so that manifests of older datasets
     /// are reproduced byte for byte.
@@ -294,8 +304,16 @@ impl Operator {
             // a person swings wider for a short stroke, but not without bound: past
             // MAX_SWING_FACTOR × the intended turn the eraser is dragging, so press lighter
             let max_swing = MAX_SWING_FACTOR * target_turn;
-            self.swing_rad = (self.swing_rad
+            // the next stroke's planned extent wanders (drawn only when on, so
+            // `swing_noise_cv = 0` is the steady-swing operator draw for draw)
+            let extent = if p.swing_noise_cv > 0.0 {
+                1.0 + p.swing_noise_cv * gaussian(&mut self.rng)
+            } else {
+                1.0
+            };
+            self.swing_rad = ((self.swing_rad
                 + p.swing_gain * (target_turn - self.stroke_peak_yaw_rad))
+                * extent)
                 .clamp(0.5 * target_turn, max_swing);
             let dragging = short && self.swing_rad >= 0.95 * max_swing;
             // radius: keep the eraser on the line

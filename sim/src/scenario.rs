@@ -682,6 +682,12 @@ impl CollectPlan {
             "0–0.01 m",
         )?;
         check(
+            "operator.swing_noise_cv",
+            o.swing_noise_cv,
+            (0.0..=0.3).contains(&o.swing_noise_cv),
+            "0–0.3",
+        )?;
+        check(
             "operator.start_aim_error_m",
             o.start_aim_error_m,
             (0.0..=0.03).contains(&o.start_aim_error_m),

@@ -189,3 +189,60 @@ pub fn table(ranked: &[Candidate]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::scenarios_dir;
+
+    /// A validation grid: loaded, with its commands, heights and trial seeds checked
+    /// against the evaluation grid's (so choosing on it does not tune to the test).
+    fn disjoint_from_the_evaluation(file: &str) -> SweepGrid {
+        let val = SweepGrid::load(&scenarios_dir().join(file)).unwrap();
+        let eval = SweepGrid::load(&scenarios_dir().join("sweep-erase.toml")).unwrap();
+        let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        let mut eval_freqs = eval.freqs_hz.clone();
+        let mut eval_heights = eval.heights_cm.clone();
+        if let Some(x) = &eval.extrapolation {
+            eval_freqs.extend(&x.freqs_hz);
+            eval_heights.push(x.height_cm);
+        }
+        for f in &val.freqs_hz {
+            assert!(
+                !eval_freqs.iter().any(|&e| same(e, *f)),
+                "{file}: {f} Hz is an evaluation command"
+            );
+        }
+        for h in &val.heights_cm {
+            assert!(
+                !eval_heights.iter().any(|&e| same(e, *h)),
+                "{file}: {h} cm is an evaluation height"
+            );
+        }
+        let seeds = |g: &SweepGrid| g.seed..g.seed + g.trials as u64;
+        let (v, e) = (seeds(&val), seeds(&eval));
+        assert!(
+            v.end <= e.start || e.end <= v.start,
+            "{file}: trial seeds {v:?} and {e:?} overlap"
+        );
+        val
+    }
+
+    #[test]
+    fn the_validation_grids_are_disjoint_from_the_evaluation() {
+        disjoint_from_the_evaluation("select-erase.toml");
+        // the wide one also reaches beyond the demonstrations on both sides, as the
+        // evaluation's commands do
+        let wide = disjoint_from_the_evaluation("select-erase-wide.toml");
+        let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml")).unwrap();
+        let range = |f: &[f64]| {
+            let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
+            (lo, f.iter().copied().fold(lo, f64::max))
+        };
+        let ((lo, hi), (vmin, vmax)) = (range(&plan.freqs_hz), range(&wide.freqs_hz));
+        assert!(
+            vmin < lo && vmax > hi,
+            "validation {vmin}-{vmax} Hz, demonstrations {lo}-{hi} Hz"
+        );
+    }
+}

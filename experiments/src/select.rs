@@ -198,8 +198,9 @@ mod tests {
     /// A validation grid: loaded, with its commands, heights and trial seeds checked
     /// against the evaluation grid's (so choosing on it does not tune to the test).
     fn disjoint_from_the_evaluation(file: &str) -> SweepGrid {
-        let val = SweepGrid::load(&scenarios_dir().join(file)).unwrap();
-        let eval = SweepGrid::load(&scenarios_dir().join("sweep-erase.toml")).unwrap();
+        let val = SweepGrid::load(&scenarios_dir().join(file)).expect("a shipped scenario");
+        let eval =
+            SweepGrid::load(&scenarios_dir().join("sweep-erase.toml")).expect("a shipped scenario");
         let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
         let mut eval_freqs = eval.freqs_hz.clone();
         let mut eval_heights = eval.heights_cm.clone();
@@ -234,7 +235,8 @@ mod tests {
         // the wide one also reaches beyond the demonstrations on both sides, as the
         // evaluation's commands do
         let wide = disjoint_from_the_evaluation("select-erase-wide.toml");
-        let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml")).unwrap();
+        let plan = sim::CollectPlan::load(&scenarios_dir().join("collect.toml"))
+            .expect("a shipped scenario");
         let range = |f: &[f64]| {
             let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
             (lo, f.iter().copied().fold(lo, f64::max))

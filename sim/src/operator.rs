@@ -30,6 +30,8 @@
 //!   2009, "Motor learning is optimally tuned to the properties of motor noise", finds
 //!   trial-to-trial aim drift of a few millimetres in repeated movements), so the
 //!   demonstrations hold the eraser near the line, not on it, and show the corrections.
+//!   Optionally the planned swing wanders too (`swing_noise_cv`, off by default), so
+//!   the demonstrations show strokes wider or narrower than meant, and their correction.
 //!   This is how the person compensates for the
 //!   control delay and the dynamic interaction: at high frequency the hand swings wider
 //!   than the slave, and the master leads.

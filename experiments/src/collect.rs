@@ -586,9 +586,9 @@ mod tests {
             }
         }
         // the first and last are partial strokes
-        let n = turns.len();
+        assert!(turns.len() > 2, "{} zero crossings of θs1", turns.len());
         (
-            turns[1..n.saturating_sub(1)].to_vec(),
+            turns[1..turns.len() - 1].to_vec(),
             entry.extra["success"] == true,
         )
     }
